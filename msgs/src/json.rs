@@ -1,0 +1,367 @@
+//! The JSON-lines contract of `footstrike eval` (and `footstrike send`).
+//!
+//! In, one object per line (unknown keys are ignored, blank lines skipped):
+//!
+//! ```json
+//! {"id": 7, "strike_index": 0.25, "q": [0, 0, 0, 0.26, 0.26], "qdot": [0, -1, 0, 0, 0]}
+//! ```
+//!
+//! Out, one line per input line, in input order:
+//!
+//! ```json
+//! {"id": 7, "status": "ok", "qdot_plus": [..5], "kinetic_energy": 36.48, "cmske": 33.6,
+//!  "cmske_ratio": 0.92, "effective_mass": 67.2, "critical_friction": 0.1, "impulse": [t, n], ...}
+//! {"id": 7, "status": "error", "error": "strike_index = 1.5 is outside [0, 1] (0 = heel, 1 = toe)"}
+//! ```
+//!
+//! `id` is `null` in an error line when the input line gives no usable id. SI units, angles in
+//! radians, vectors in the order of `q = [x_A, y_A, alpha, beta, gamma]`.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::result::{ImpactResult, StatusCode};
+
+/// Names of the five generalised coordinates, in the order of `q`.
+pub const COORDINATE_NAMES: [&str; 5] = ["x_A", "y_A", "alpha", "beta", "gamma"];
+
+/// One parsed input line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TouchdownLine {
+    /// The caller's id, echoed in the output line.
+    pub id: u64,
+    /// Strike index `s` (range checked by the model, not here).
+    pub strike_index: f64,
+    /// `[x_A, y_A, alpha, beta, gamma]`, m and rad.
+    pub q: [f64; 5],
+    /// Pre-impact velocities, m/s and rad/s.
+    pub qdot: [f64; 5],
+}
+
+/// An input line that could not be read: the id when one was found, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineError {
+    /// The line's id, when it had a valid one.
+    pub id: Option<u64>,
+    /// What is wrong, naming the field and the bad value.
+    pub message: String,
+}
+
+impl TouchdownLine {
+    /// Parses one line of `footstrike eval` input. Errors name the field and the bad value.
+    pub fn parse(line: &str) -> Result<TouchdownLine, LineError> {
+        let value: Value = serde_json::from_str(line).map_err(|e| LineError {
+            id: None,
+            message: format!("not valid JSON: {e}"),
+        })?;
+        let Value::Object(obj) = value else {
+            return Err(LineError {
+                id: None,
+                message: format!("expected a JSON object, found {}", short(&value)),
+            });
+        };
+        let id = match obj.get("id") {
+            None => {
+                return Err(LineError {
+                    id: None,
+                    message: "missing field id".into(),
+                });
+            }
+            Some(v) => v.as_u64().ok_or_else(|| LineError {
+                id: None,
+                message: format!("id = {} is not an unsigned 64-bit integer", short(v)),
+            })?,
+        };
+        let fail = |message: String| LineError {
+            id: Some(id),
+            message,
+        };
+        let strike_index = match obj.get("strike_index") {
+            None => return Err(fail("missing field strike_index".into())),
+            Some(v) => v
+                .as_f64()
+                .ok_or_else(|| fail(format!("strike_index = {} is not a number", short(v))))?,
+        };
+        let q = vector5(&obj, "q").map_err(fail)?;
+        let qdot = vector5(&obj, "qdot").map_err(fail)?;
+        Ok(TouchdownLine {
+            id,
+            strike_index,
+            q,
+            qdot,
+        })
+    }
+}
+
+fn vector5(obj: &serde_json::Map<String, Value>, field: &str) -> Result<[f64; 5], String> {
+    let v = obj
+        .get(field)
+        .ok_or_else(|| format!("missing field {field}"))?;
+    let Value::Array(items) = v else {
+        return Err(format!(
+            "{field} = {} is not an array of 5 numbers [x_A, y_A, alpha, beta, gamma]",
+            short(v)
+        ));
+    };
+    if items.len() != 5 {
+        return Err(format!(
+            "{field} has {} elements, expected 5 [x_A, y_A, alpha, beta, gamma]",
+            items.len()
+        ));
+    }
+    let mut out = [0.0; 5];
+    for (i, item) in items.iter().enumerate() {
+        out[i] = item.as_f64().ok_or_else(|| {
+            format!(
+                "{field}[{i}] ({}) = {} is not a number",
+                COORDINATE_NAMES[i],
+                short(item)
+            )
+        })?;
+    }
+    Ok(out)
+}
+
+/// A value as text for an error message, cut to a readable length.
+fn short(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 {
+        let cut: String = s.chars().take(37).collect();
+        format!("{cut}...")
+    } else {
+        s
+    }
+}
+
+/// `"ok"` or `"error"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LineStatus {
+    Ok,
+    Error,
+}
+
+/// The result fields of an `"ok"` output line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ResultFields {
+    /// Post-impact velocities `qdot+`, m/s and rad/s.
+    pub qdot_plus: [f64; 5],
+    /// Pre-impact kinetic energy `T`, J.
+    pub kinetic_energy: f64,
+    /// Post-impact kinetic energy `T+`, J.
+    pub kinetic_energy_after: f64,
+    /// CMSKE `T_c`, J.
+    pub cmske: f64,
+    /// `T_c / T`.
+    pub cmske_ratio: f64,
+    /// Effective mass `m_e`, kg.
+    pub effective_mass: f64,
+    /// Critical friction coefficient `mu_c`.
+    pub critical_friction: f64,
+    /// Contact impulse `[tangential, normal]`, N s.
+    pub impulse: [f64; 2],
+}
+
+impl From<&ImpactResult> for ResultFields {
+    fn from(r: &ImpactResult) -> Self {
+        ResultFields {
+            qdot_plus: r.qdot_plus,
+            kinetic_energy: r.kinetic_energy,
+            kinetic_energy_after: r.kinetic_energy_after,
+            cmske: r.cmske,
+            cmske_ratio: r.cmske_ratio,
+            effective_mass: r.effective_mass,
+            critical_friction: r.critical_friction,
+            impulse: r.impulse,
+        }
+    }
+}
+
+/// One output line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResultLine {
+    /// The input line's id (`null` when it had none).
+    pub id: Option<u64>,
+    /// `"ok"` or `"error"`.
+    pub status: LineStatus,
+    /// The result, for `"ok"`.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub result: Option<ResultFields>,
+    /// Why the line was rejected, for `"error"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl ResultLine {
+    /// An `"ok"` line.
+    pub fn ok(id: u64, result: ResultFields) -> Self {
+        ResultLine {
+            id: Some(id),
+            status: LineStatus::Ok,
+            result: Some(result),
+            error: None,
+        }
+    }
+
+    /// An `"error"` line.
+    pub fn error(id: Option<u64>, message: impl Into<String>) -> Self {
+        ResultLine {
+            id,
+            status: LineStatus::Error,
+            result: None,
+            error: Some(message.into()),
+        }
+    }
+
+    /// The line for a daemon result (ok or rejected) answering input line `id`.
+    pub fn from_impact_result(id: u64, r: &ImpactResult) -> Self {
+        if r.is_ok() {
+            ResultLine::ok(id, ResultFields::from(r))
+        } else {
+            ResultLine::error(Some(id), error_message(r))
+        }
+    }
+
+    /// The line for an input line that did not parse.
+    pub fn from_line_error(e: &LineError) -> Self {
+        ResultLine::error(e.id, e.message.clone())
+    }
+
+    /// The line as compact JSON (no trailing newline).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a ResultLine always serialises")
+    }
+}
+
+/// The human-readable message for a rejected [`ImpactResult`], naming the field and value.
+pub fn error_message(r: &ImpactResult) -> String {
+    let v = r.error_value;
+    let i = r.error_index as usize;
+    let name = COORDINATE_NAMES.get(i).copied().unwrap_or("?");
+    match r.status_code() {
+        Some(StatusCode::Ok) => "ok".into(),
+        Some(StatusCode::UnknownVersion) => format!(
+            "version = {v} is not a known message schema version (expected {})",
+            crate::SCHEMA_VERSION
+        ),
+        Some(StatusCode::StrikeIndexNotFinite) => {
+            format!("strike_index = {v} is not a finite number")
+        }
+        Some(StatusCode::StrikeIndexOutOfRange) => {
+            format!("strike_index = {v} is outside [0, 1] (0 = heel, 1 = toe)")
+        }
+        Some(StatusCode::QNotFinite) => format!("q[{i}] ({name}) = {v} is not a finite number"),
+        Some(StatusCode::QdotNotFinite) => {
+            format!("qdot[{i}] (d{name}/dt) = {v} is not a finite number")
+        }
+        Some(StatusCode::UnknownBodyParameters) => {
+            format!("body_id = {v} names no body-parameter set of the daemon")
+        }
+        Some(
+            code @ (StatusCode::ZeroKineticEnergy
+            | StatusCode::Overflow
+            | StatusCode::NotPositiveDefinite
+            | StatusCode::Internal),
+        ) => code.description().into(),
+        None => format!("unknown status code {}", r.status),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_contract_example() {
+        let l = TouchdownLine::parse(
+            r#"{"id": 7, "strike_index": 0.25, "q": [0, 0, 0, 0.2, 0.3], "qdot": [1, -1, 0, 0, 0], "note": "x"}"#,
+        )
+        .unwrap();
+        assert_eq!(l.id, 7);
+        assert_eq!(l.strike_index, 0.25);
+        assert_eq!(l.q, [0.0, 0.0, 0.0, 0.2, 0.3]);
+        assert_eq!(l.qdot[0], 1.0);
+    }
+
+    #[test]
+    fn errors_name_the_field_and_value() {
+        let cases = [
+            ("not json", None, "not valid JSON"),
+            ("[1, 2]", None, "expected a JSON object"),
+            (r#"{"strike_index": 0}"#, None, "missing field id"),
+            (r#"{"id": -3}"#, None, "id = -3"),
+            (
+                r#"{"id": 1, "q": []}"#,
+                Some(1),
+                "missing field strike_index",
+            ),
+            (
+                r#"{"id": 1, "strike_index": "heel"}"#,
+                Some(1),
+                "strike_index = \"heel\" is not a number",
+            ),
+            (
+                r#"{"id": 2, "strike_index": 0, "q": [0, 0, 0, 0], "qdot": [0,0,0,0,0]}"#,
+                Some(2),
+                "q has 4 elements, expected 5",
+            ),
+            (
+                r#"{"id": 2, "strike_index": 0, "q": [0, 0, 0, 0, 0], "qdot": [0,0,null,0,0]}"#,
+                Some(2),
+                "qdot[2] (alpha) = null is not a number",
+            ),
+            (
+                r#"{"id": 2, "strike_index": 0, "q": 5, "qdot": [0,0,0,0,0]}"#,
+                Some(2),
+                "q = 5 is not an array",
+            ),
+        ];
+        for (line, id, expected) in cases {
+            let e = TouchdownLine::parse(line).unwrap_err();
+            assert_eq!(e.id, id, "{line}");
+            assert!(
+                e.message.contains(expected),
+                "{:?} lacks {expected:?}",
+                e.message
+            );
+        }
+    }
+
+    #[test]
+    fn output_lines_follow_the_contract() {
+        let r = ImpactResult {
+            cmske_ratio: 0.5,
+            ..ImpactResult::default()
+        };
+        let ok: Value =
+            serde_json::from_str(&ResultLine::from_impact_result(7, &r).to_json()).unwrap();
+        assert_eq!(ok["id"], 7);
+        assert_eq!(ok["status"], "ok");
+        assert_eq!(ok["cmske_ratio"], 0.5);
+        assert_eq!(ok["qdot_plus"].as_array().unwrap().len(), 5);
+        assert_eq!(ok["impulse"].as_array().unwrap().len(), 2);
+        assert!(ok.get("error").is_none());
+
+        let bad = ImpactResult {
+            status: StatusCode::StrikeIndexOutOfRange as u32,
+            error_value: 1.5,
+            ..ImpactResult::default()
+        };
+        let line = ResultLine::from_impact_result(8, &bad);
+        let err: Value = serde_json::from_str(&line.to_json()).unwrap();
+        assert_eq!(err["status"], "error");
+        assert_eq!(
+            err["error"],
+            "strike_index = 1.5 is outside [0, 1] (0 = heel, 1 = toe)"
+        );
+        assert!(err.get("cmske").is_none());
+        let back: ResultLine = serde_json::from_str(&line.to_json()).unwrap();
+        assert_eq!(back, line);
+
+        let unparsed = ResultLine::error(None, "not valid JSON");
+        assert_eq!(
+            unparsed.to_json(),
+            r#"{"id":null,"status":"error","error":"not valid JSON"}"#
+        );
+    }
+}
