@@ -261,7 +261,8 @@ pub fn error_message(r: &ImpactResult) -> String {
             code @ (StatusCode::ZeroKineticEnergy
             | StatusCode::Overflow
             | StatusCode::NotPositiveDefinite
-            | StatusCode::Internal),
+            | StatusCode::Internal
+            | StatusCode::Pong),
         ) => code.description().into(),
         None => format!("unknown status code {}", r.status),
     }

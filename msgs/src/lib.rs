@@ -15,7 +15,7 @@ pub mod result;
 pub mod service;
 pub mod touchdown;
 
-pub use result::{ImpactResult, StatusCode};
+pub use result::{ImpactResult, PING_BODY_ID, StatusCode};
 pub use service::ServiceNames;
 pub use touchdown::{Foot, SourceId, TouchdownState};
 

@@ -20,6 +20,7 @@ use crate::touchdown::SourceId;
 /// | 8 | `Overflow` | inputs too large: the result is not finite | 0, 0 |
 /// | 9 | `NotPositiveDefinite` | `M` or `Phi M^-1 Phi^T` numerically singular | 0, 0 |
 /// | 10 | `Internal` | anything else; the daemon logs it | 0, 0 |
+/// | 11 | `Pong` | answer to a readiness probe (`body_id` = [`PING_BODY_ID`]); not a touchdown | 0, 0 |
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -35,11 +36,18 @@ pub enum StatusCode {
     Overflow = 8,
     NotPositiveDefinite = 9,
     Internal = 10,
+    Pong = 11,
 }
+
+/// `body_id` of a readiness probe. A client publishes one probe and waits for its
+/// [`StatusCode::Pong`] before streaming: until the daemon's subscriber is connected, samples
+/// can be lost while `send()` still succeeds. The daemon answers a probe without evaluating it
+/// and does not count it as a touchdown.
+pub const PING_BODY_ID: u32 = u32::MAX;
 
 impl StatusCode {
     /// All codes, in numeric order.
-    pub const ALL: [StatusCode; 11] = [
+    pub const ALL: [StatusCode; 12] = [
         StatusCode::Ok,
         StatusCode::UnknownVersion,
         StatusCode::StrikeIndexNotFinite,
@@ -51,6 +59,7 @@ impl StatusCode {
         StatusCode::Overflow,
         StatusCode::NotPositiveDefinite,
         StatusCode::Internal,
+        StatusCode::Pong,
     ];
 
     /// The code for a wire value, or `None` for a value this version does not know.
@@ -74,6 +83,7 @@ impl StatusCode {
             StatusCode::Overflow => "the inputs are too large to evaluate in double precision",
             StatusCode::NotPositiveDefinite => "the mass matrix is numerically singular",
             StatusCode::Internal => "internal error",
+            StatusCode::Pong => "pong: the daemon is ready",
         }
     }
 }
@@ -174,7 +184,8 @@ mod tests {
             assert_eq!(*code as u32, i as u32);
             assert_eq!(StatusCode::from_u32(i as u32), Some(*code));
         }
-        assert_eq!(StatusCode::from_u32(11), None);
+        assert_eq!(StatusCode::from_u32(11), Some(StatusCode::Pong));
+        assert_eq!(StatusCode::from_u32(12), None);
         assert_eq!(StatusCode::QdotNotFinite as u32, 5);
         assert_eq!(StatusCode::UnknownBodyParameters as u32, 7);
     }
