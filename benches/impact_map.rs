@@ -1,1 +1,169 @@
-fn main() {}
+//! Criterion benchmark of one touchdown evaluation (issue 2, item 6; target <= 200 ns).
+//!
+//! `cargo bench --bench impact_map`. The inputs cycle through 64 varied touchdowns (all strike
+//! patterns, bent and extended knees, vertical and tilted velocities, random bodies are not
+//! needed: the cost does not depend on the parameter values), so neither the branch predictor
+//! nor constant folding sees one repeated input; every input and the body go through
+//! `black_box`.
+//!
+//! Benchmarks:
+//! - `evaluate`: `model::evaluate`, the whole report (validation, M, Phi, two Cholesky
+//!   solves, P_c, qdot+, energies, M_e, mu_c, Lambda). The figure the target is about.
+//! - `mass_matrix`: eq. (2) alone.
+//! - `impact_map_new`: `ImpactMap::new` (M, Phi, Phi^+, P_c), no velocity-dependent part.
+//! - `evaluate_batch_1000`: 1000 evaluations in a loop, reported per element.
+//!
+//! Each runs twice: in group `wall` (criterion's default wall-clock time) and in group
+//! `thread_cpu` (CPU time of the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`). The machine has
+//! two cores shared with other work; when it is loaded, wall time includes the time the thread
+//! waits for a core, while thread CPU time is the cost of the evaluation on one core, which is
+//! what the 200 ns target is about. On an idle machine the two agree.
+
+use std::hint::black_box;
+
+use std::time::Duration;
+
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use footstrike::model::{Body, ImpactMap, Touchdown, evaluate, mass_matrix};
+
+/// 64 varied, valid touchdowns (deterministic).
+fn touchdowns() -> Vec<Touchdown> {
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..64)
+        .map(|i| {
+            let mut u = |lo: f64, hi: f64| lo + (hi - lo) * next();
+            let beta = u(-0.3, 0.45);
+            let gamma = if i % 4 == 0 { beta } else { u(0.0, 0.45) };
+            let qdot = if i % 2 == 0 {
+                [0.0, -u(0.5, 1.5), 0.0, 0.0, 0.0]
+            } else {
+                [
+                    u(3.0, 5.0),
+                    -u(0.5, 1.5),
+                    u(-3.0, 3.0),
+                    u(-3.0, 3.0),
+                    u(-3.0, 3.0),
+                ]
+            };
+            Touchdown::new([0.0, 0.0, u(-0.3, 0.5), beta, gamma], qdot, u(0.0, 1.0))
+        })
+        .collect()
+}
+
+/// CPU time consumed by the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`).
+struct ThreadCpuTime(WallTime);
+
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock_id: i32, tp: *mut Timespec) -> i32;
+}
+
+const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+
+fn thread_cpu_now() -> Duration {
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec (64-bit Linux layout); the clock id is
+    // Linux's CLOCK_THREAD_CPUTIME_ID.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = Duration;
+    type Value = Duration;
+    fn start(&self) -> Duration {
+        thread_cpu_now()
+    }
+    fn end(&self, start: Duration) -> Duration {
+        thread_cpu_now() - start
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.0.formatter()
+    }
+}
+
+fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
+    let body = Body::table_1();
+    let tds = touchdowns();
+    assert!(tds.iter().all(|td| evaluate(&body, td).is_ok()));
+    let mut group = c.benchmark_group(group_name);
+
+    group.bench_function("evaluate", |b| {
+        let mut i = 0usize;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            evaluate(black_box(&body), black_box(&tds[i]))
+        })
+    });
+
+    group.bench_function("mass_matrix", |b| {
+        let mut i = 0usize;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            mass_matrix(black_box(&body), black_box(&tds[i].q))
+        })
+    });
+
+    group.bench_function("impact_map_new", |b| {
+        let mut i = 0usize;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            let td = black_box(&tds[i]);
+            ImpactMap::new(black_box(&body), &td.q, td.strike_index)
+        })
+    });
+
+    group.throughput(Throughput::Elements(1000));
+    group.bench_function("evaluate_batch_1000", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            for k in 0..1000 {
+                let r = evaluate(black_box(&body), black_box(&tds[k & 63])).unwrap();
+                sum += r.cmske_ratio;
+            }
+            sum
+        })
+    });
+    group.finish();
+}
+
+fn wall(c: &mut Criterion) {
+    bench(c, "wall");
+}
+
+fn thread_cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench(c, "thread_cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime(WallTime));
+    targets = thread_cpu
+}
+criterion_main!(wall_time, cpu_time);

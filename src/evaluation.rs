@@ -78,7 +78,7 @@ pub fn status_of(e: &TouchdownError) -> (StatusCode, usize, f64) {
             value,
         } => (StatusCode::QdotNotFinite, index, value),
         TouchdownError::ZeroKineticEnergy => (StatusCode::ZeroKineticEnergy, 0, 0.0),
-        TouchdownError::Overflow { .. } => (StatusCode::Overflow, 0, 0.0),
+        TouchdownError::Overflow { index, value, .. } => (StatusCode::Overflow, index, value),
         TouchdownError::NotPositiveDefinite(_) => (StatusCode::NotPositiveDefinite, 0, 0.0),
     }
 }

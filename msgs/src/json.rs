@@ -50,10 +50,7 @@ pub struct LineError {
 impl TouchdownLine {
     /// Parses one line of `footstrike eval` input. Errors name the field and the bad value.
     pub fn parse(line: &str) -> Result<TouchdownLine, LineError> {
-        let value: Value = serde_json::from_str(line).map_err(|e| LineError {
-            id: None,
-            message: format!("not valid JSON: {e}"),
-        })?;
+        let (value, huge) = parse_json(line)?;
         let Value::Object(obj) = value else {
             return Err(LineError {
                 id: None,
@@ -78,12 +75,10 @@ impl TouchdownLine {
         };
         let strike_index = match obj.get("strike_index") {
             None => return Err(fail("missing field strike_index".into())),
-            Some(v) => v
-                .as_f64()
-                .ok_or_else(|| fail(format!("strike_index = {} is not a number", short(v))))?,
+            Some(v) => number(v, &huge).map_err(|why| fail(format!("strike_index = {why}")))?,
         };
-        let q = vector5(&obj, "q").map_err(fail)?;
-        let qdot = vector5(&obj, "qdot").map_err(fail)?;
+        let q = vector5(&obj, "q", &huge).map_err(fail)?;
+        let qdot = vector5(&obj, "qdot", &huge).map_err(fail)?;
         Ok(TouchdownLine {
             id,
             strike_index,
@@ -93,7 +88,78 @@ impl TouchdownLine {
     }
 }
 
-fn vector5(obj: &serde_json::Map<String, Value>, field: &str) -> Result<[f64; 5], String> {
+/// Parses a line as JSON. A number beyond the range of `f64` (say `1e400`) is a JSON syntax
+/// error for serde_json; so that such a line keeps its id and its message names the field,
+/// each such number is re-read as a string and remembered in the returned list.
+fn parse_json(line: &str) -> Result<(Value, Vec<String>), LineError> {
+    let mut text = std::borrow::Cow::Borrowed(line);
+    let mut huge = Vec::new();
+    loop {
+        match serde_json::from_str::<Value>(&text) {
+            Ok(v) => return Ok((v, huge)),
+            Err(e) if e.to_string().starts_with("number out of range") && huge.len() < 16 => {
+                let Some((start, end)) = number_token_at(&text, e.line(), e.column()) else {
+                    return Err(LineError {
+                        id: None,
+                        message: format!("not valid JSON: {e}"),
+                    });
+                };
+                let token = text[start..end].to_string();
+                text = format!("{}\"{token}\"{}", &text[..start], &text[end..]).into();
+                huge.push(token);
+            }
+            Err(e) => {
+                return Err(LineError {
+                    id: None,
+                    message: format!("not valid JSON: {e}"),
+                });
+            }
+        }
+    }
+}
+
+/// Byte range of the JSON number that ends at (1-based) `line`, `column` of `text`.
+fn number_token_at(text: &str, line: usize, column: usize) -> Option<(usize, usize)> {
+    let line_start = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum::<usize>();
+    let bytes = text.as_bytes();
+    let is_num = |b: u8| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.' | b'e' | b'E');
+    let mut end = (line_start + column).min(bytes.len());
+    while end > 0 && !is_num(bytes[end - 1]) {
+        end -= 1;
+    }
+    while end < bytes.len() && is_num(bytes[end]) {
+        end += 1;
+    }
+    let mut start = end;
+    while start > 0 && is_num(bytes[start - 1]) {
+        start -= 1;
+    }
+    (start < end).then_some((start, end))
+}
+
+/// A JSON value as an `f64`; the error text is `<value> is not a number` or says the number
+/// lies beyond double precision.
+fn number(v: &Value, huge: &[String]) -> Result<f64, String> {
+    if let Some(x) = v.as_f64() {
+        return Ok(x);
+    }
+    match v {
+        Value::String(s) if huge.contains(s) => Err(format!(
+            "{s} is beyond the range of double precision (about 1.8e308)"
+        )),
+        _ => Err(format!("{} is not a number", short(v))),
+    }
+}
+
+fn vector5(
+    obj: &serde_json::Map<String, Value>,
+    field: &str,
+    huge: &[String],
+) -> Result<[f64; 5], String> {
     let v = obj
         .get(field)
         .ok_or_else(|| format!("missing field {field}"))?;
@@ -111,12 +177,12 @@ fn vector5(obj: &serde_json::Map<String, Value>, field: &str) -> Result<[f64; 5]
     }
     let mut out = [0.0; 5];
     for (i, item) in items.iter().enumerate() {
-        out[i] = item.as_f64().ok_or_else(|| {
-            format!(
-                "{field}[{i}] ({}) = {} is not a number",
-                COORDINATE_NAMES[i],
-                short(item)
-            )
+        out[i] = number(item, huge).map_err(|why| {
+            let name = COORDINATE_NAMES[i];
+            match field {
+                "qdot" => format!("{field}[{i}] (d{name}/dt) = {why}"),
+                _ => format!("{field}[{i}] ({name}) = {why}"),
+            }
         })?;
     }
     Ok(out)
@@ -245,21 +311,23 @@ pub fn error_message(r: &ImpactResult) -> String {
             crate::SCHEMA_VERSION
         ),
         Some(StatusCode::StrikeIndexNotFinite) => {
-            format!("strike_index = {v} is not a finite number")
+            format!("strike_index = {v:?} is not a finite number")
         }
         Some(StatusCode::StrikeIndexOutOfRange) => {
-            format!("strike_index = {v} is outside [0, 1] (0 = heel, 1 = toe)")
+            format!("strike_index = {v:?} is outside [0, 1] (0 = heel, 1 = toe)")
         }
-        Some(StatusCode::QNotFinite) => format!("q[{i}] ({name}) = {v} is not a finite number"),
+        Some(StatusCode::QNotFinite) => format!("q[{i}] ({name}) = {v:?} is not a finite number"),
         Some(StatusCode::QdotNotFinite) => {
-            format!("qdot[{i}] (d{name}/dt) = {v} is not a finite number")
+            format!("qdot[{i}] (d{name}/dt) = {v:?} is not a finite number")
         }
+        Some(StatusCode::Overflow) => format!(
+            "qdot[{i}] (d{name}/dt) = {v:?} is too large: the result overflows double precision"
+        ),
         Some(StatusCode::UnknownBodyParameters) => {
             format!("body_id = {v} names no body-parameter set of the daemon")
         }
         Some(
             code @ (StatusCode::ZeroKineticEnergy
-            | StatusCode::Overflow
             | StatusCode::NotPositiveDefinite
             | StatusCode::Internal
             | StatusCode::Pong),
@@ -309,7 +377,17 @@ mod tests {
             (
                 r#"{"id": 2, "strike_index": 0, "q": [0, 0, 0, 0, 0], "qdot": [0,0,null,0,0]}"#,
                 Some(2),
-                "qdot[2] (alpha) = null is not a number",
+                "qdot[2] (dalpha/dt) = null is not a number",
+            ),
+            (
+                r#"{"id": 4, "strike_index": 0, "q": [0, 0, 0, 0, 0], "qdot": [1e400,0,0,0,0]}"#,
+                Some(4),
+                "qdot[0] (dx_A/dt) = 1e400 is beyond the range of double precision",
+            ),
+            (
+                r#"{"id": 5, "strike_index": -2E+999, "q": [0, 0, 0, 0, 0], "qdot": [0,0,0,0,0]}"#,
+                Some(5),
+                "strike_index = -2E+999 is beyond",
             ),
             (
                 r#"{"id": 2, "strike_index": 0, "q": 5, "qdot": [0,0,0,0,0]}"#,

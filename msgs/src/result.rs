@@ -17,7 +17,7 @@ use crate::touchdown::SourceId;
 /// | 5 | `QdotNotFinite` | a component of `qdot` is NaN or infinite | its index 0-4, the value |
 /// | 6 | `ZeroKineticEnergy` | `T = 0` (qdot is zero): `T_c/T` undefined | 0, 0 |
 /// | 7 | `UnknownBodyParameters` | `body_id` names no parameter set of the daemon | 0, the id |
-/// | 8 | `Overflow` | inputs too large: the result is not finite | 0, 0 |
+/// | 8 | `Overflow` | velocities too large: the result is not finite | index of the largest `qdot` component, its value |
 /// | 9 | `NotPositiveDefinite` | `M` or `Phi M^-1 Phi^T` numerically singular | 0, 0 |
 /// | 10 | `Internal` | anything else; the daemon logs it | 0, 0 |
 /// | 11 | `Pong` | answer to a readiness probe (`body_id` = [`PING_BODY_ID`]); not a touchdown | 0, 0 |

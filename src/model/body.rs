@@ -135,6 +135,48 @@ impl BodyParameters {
         Ok(params)
     }
 
+    /// Height of the subject Table 1 describes (section 2.2), m.
+    pub const TABLE_1_HEIGHT: f64 = 1.731;
+
+    /// Table 1 scaled to a subject of `mass` (kg) and `height` (m) by geometric similarity.
+    ///
+    /// With `k_m = mass / m_0` (`m_0 = 72.96 kg`) and `k_l = height / 1.731 m`: every mass is
+    /// multiplied by `k_m`, every length `l` and centre-of-mass distance `d` by `k_l`, every
+    /// moment of inertia (`J ~ m l^2`) by `k_m k_l^2`. The total mass is then `mass` and the
+    /// segment proportions stay those of Table 1. Errors name `mass` or `height` when either
+    /// is not a finite positive number.
+    pub fn scaled_to(mass: f64, height: f64) -> Result<Self, ParameterError> {
+        for (name, value) in [("mass", mass), ("height", height)] {
+            if !value.is_finite() {
+                return Err(ParameterError::NotFinite { name, value });
+            }
+            if value <= 0.0 {
+                return Err(ParameterError::NotPositive { name, value });
+            }
+        }
+        let t = Self::TABLE_1;
+        let km = mass / t.total_mass();
+        let kl = height / Self::TABLE_1_HEIGHT;
+        let kj = km * kl * kl;
+        let p = BodyParameters {
+            m_b: t.m_b * km,
+            m_t: t.m_t * km,
+            m_s: t.m_s * km,
+            m_f: t.m_f * km,
+            j_t: t.j_t * kj,
+            j_s: t.j_s * kj,
+            j_f: t.j_f * kj,
+            l_t: t.l_t * kl,
+            l_s: t.l_s * kl,
+            l_f: t.l_f * kl,
+            d_t: t.d_t * kl,
+            d_s: t.d_s * kl,
+            d_f: t.d_f * kl,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
     /// Total mass `m_0 = m_b + m_t + m_s + m_f`, kg (72.96 kg for Table 1).
     pub fn total_mass(&self) -> f64 {
         self.m_b + self.m_t + self.m_s + self.m_f
@@ -272,6 +314,32 @@ mod tests {
         assert!(invalid.to_string().contains("d_f"), "{invalid}");
         let malformed = BodyParameters::from_toml_str("m_b = ").unwrap_err();
         assert!(matches!(malformed, ParameterError::Toml(_)));
+    }
+
+    #[test]
+    fn scaling_keeps_proportions_and_reaches_the_subject_mass() {
+        let same = BodyParameters::scaled_to(72.96, BodyParameters::TABLE_1_HEIGHT).unwrap();
+        for ((n, a), (_, b)) in same
+            .named_values()
+            .iter()
+            .zip(BodyParameters::TABLE_1.named_values())
+        {
+            assert!((a - b).abs() <= 1e-12 * b, "{n}: {a} vs {b}");
+        }
+        let p = BodyParameters::scaled_to(60.0, 1.60).unwrap();
+        assert!((p.total_mass() - 60.0).abs() < 1e-12);
+        let kl = 1.60 / BodyParameters::TABLE_1_HEIGHT;
+        assert!((p.l_s / BodyParameters::TABLE_1.l_s - kl).abs() < 1e-12);
+        // J ~ m l^2: the thigh stays a homogeneous rod.
+        assert!((p.j_t / (p.m_t * p.l_t * p.l_t) - 139e-3 / (10.3 * 0.402 * 0.402)).abs() < 1e-12);
+        for (m, h, name) in [
+            (0.0, 1.7, "mass"),
+            (70.0, f64::NAN, "height"),
+            (-1.0, 1.7, "mass"),
+        ] {
+            let e = BodyParameters::scaled_to(m, h).unwrap_err();
+            assert_eq!(e.parameter(), Some(name), "{e}");
+        }
     }
 
     fn set(p: &mut BodyParameters, name: &str, value: f64) {

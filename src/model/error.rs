@@ -7,14 +7,14 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ParameterError {
     /// A parameter is NaN or infinite.
-    #[error("body parameter {name} = {value} is not a finite number")]
+    #[error("body parameter {name} = {value:?} is not a finite number")]
     NotFinite { name: &'static str, value: f64 },
     /// A mass, inertia, length or centre-of-mass distance is zero or negative.
-    #[error("body parameter {name} = {value} must be greater than zero")]
+    #[error("body parameter {name} = {value:?} must be greater than zero")]
     NotPositive { name: &'static str, value: f64 },
     /// A centre of mass lies outside its segment: `0 < d < l` is required.
     #[error(
-        "body parameter {name} = {value} m must be less than the segment length \
+        "body parameter {name} = {value:?} m must be less than the segment length \
          {length_name} = {length} m (the centre of mass lies inside the segment)"
     )]
     CentreOfMassOutsideSegment {
@@ -66,13 +66,13 @@ pub const COORDINATE_NAMES: [&str; 5] = ["x_A", "y_A", "alpha", "beta", "gamma"]
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TouchdownError {
     /// The strike index is NaN or infinite.
-    #[error("strike_index = {0} is not a finite number")]
+    #[error("strike_index = {0:?} is not a finite number")]
     StrikeIndexNotFinite(f64),
     /// The strike index lies outside `[0, 1]` (0 heel, 1 toe).
-    #[error("strike_index = {0} is outside [0, 1] (0 = heel, 1 = toe)")]
+    #[error("strike_index = {0:?} is outside [0, 1] (0 = heel, 1 = toe)")]
     StrikeIndexOutOfRange(f64),
     /// A coordinate or velocity is NaN or infinite.
-    #[error("{}[{index}] ({}) = {value} is not a finite number", field.name(), coordinate(*field, *index))]
+    #[error("{}[{index}] ({}) = {value:?} is not a finite number", field.name(), coordinate(*field, *index))]
     NotFinite {
         field: TouchdownField,
         index: usize,
@@ -81,9 +81,17 @@ pub enum TouchdownError {
     /// `T = 0`: the ratio `T_c / T` is undefined.
     #[error("qdot is zero: the pre-impact kinetic energy T is 0 and T_c/T is undefined")]
     ZeroKineticEnergy,
-    /// The result overflowed (inputs too large for double precision).
-    #[error("{quantity} is not finite: the inputs are too large to evaluate in double precision")]
-    Overflow { quantity: &'static str },
+    /// The result overflowed double precision. Only the velocities can cause it (`M` is
+    /// bounded for any pose), so the error names the largest velocity component.
+    #[error(
+        "qdot[{index}] ({}) = {value:?} is too large: {quantity} overflows double precision",
+        coordinate(TouchdownField::Qdot, *index)
+    )]
+    Overflow {
+        quantity: &'static str,
+        index: usize,
+        value: f64,
+    },
     /// `M` or `Phi M^-1 Phi^T` was not numerically positive definite.
     #[error("{0} is not numerically positive definite for this body and pose")]
     NotPositiveDefinite(&'static str),

@@ -2,12 +2,12 @@
 //! contact impulse, eq. (6)-(13).
 //!
 //! With `M = M(q)` (eq. 2) and `Phi = Phi_q(q, s)` (eq. 4), the touchdown is a perfectly
-//! inelastic, no-slip, instantaneous impact (eq. 6): `M (qdot+ - qdot-) = Phi^T Lambda`. Let
+//! inelastic, no-slip, instantaneous impact (eq. 6): `M (qdot+ - qdot-) = Phi^T Lambda`. In the
+//! paper's terms
 //!
 //! ```text
-//! W      = M^-1 Phi^T                (5x2, Cholesky solve with M)
-//! A      = Phi M^-1 Phi^T = Phi W    (2x2 SPD, the inverse of the contact-space mass)
-//! Phi^+  = W A^-1                    (eq. 10, Cholesky solve with A)
+//! A      = Phi M^-1 Phi^T            (2x2 SPD, the inverse of the contact-space mass)
+//! Phi^+  = M^-1 Phi^T A^-1           (eq. 10)
 //! P_c    = Phi^+ Phi,  P_a = I - P_c (eq. 8-9)
 //! qdot+  = P_a qdot-                 (eq. 7)
 //! Lambda = -A^-1 Phi qdot-           (contact impulse, [tangential, normal], N s)
@@ -17,7 +17,27 @@
 //! mu_c   = |A_nt / A_nn| = |Phi_n M^-1 Phi_t^T / Phi_n M^-1 Phi_n^T|   (eq. 12)
 //! ```
 //!
-//! No explicit inverse is formed; everything is fixed-size and on the stack.
+//! ## How it is computed: contact-point coordinates
+//!
+//! `Phi = [I_2 | c | 0 0]` with `c = (1 - s) l_f (sin alpha, cos alpha)` (eq. 4). Take the
+//! contact point O instead of the toe as the first two coordinates,
+//! `z = [x_O, y_O, alpha, beta, gamma]`, `qdot = G zdot` with `G = I - u e_3^T`,
+//! `u = (c, 0, 0, 0)`. Then `Phi G = [I_2 | 0]`: the constraint fixes the first two `z`
+//! coordinates (c) and leaves the three angles (f) free. With `M_z = G^T M G` in blocks
+//! `[[M_cc, M_cf], [M_fc, M_ff]]` and `X = M_ff^-1 M_fc` (one `L D L^T` (Cholesky) solve of the
+//! 3x3 SPD block, two right-hand sides), block elimination gives, without any explicit inverse:
+//!
+//! ```text
+//! S     = A^-1 = M_cc - M_cf X      (contact-space mass, 2x2 SPD: Schur complement)
+//! Phi^+ = G [I_2; -X]               (since Phi^+ = G M_z^-1 Phi_z^T A^-1)
+//! Lambda = -S Phi qdot-,   P_c qdot- = Phi^+ Phi qdot-
+//! T_c   = 1/2 (Phi qdot-)^T S (Phi qdot-),   M_e = P_c^T M P_c = Phi^T S Phi,  m_e = S_nn
+//! ```
+//!
+//! `M` is SPD exactly when `M_ff` and `S` are (`M_z` is congruent to `M`), so the two
+//! factorisations also check that. Everything is fixed-size and on the stack (no heap
+//! allocation); `tests/impact_invariants.rs` checks every identity above against explicit
+//! inverses and an LU solve of the KKT system.
 
 use nalgebra::{Matrix2, Matrix2x5, Matrix5, Vector2, Vector5};
 
@@ -109,7 +129,7 @@ impl ImpactReport {
 }
 
 /// The touchdown-independent part of the impact map at one pose: `M`, `Phi_q`, `Phi^+`,
-/// `P_c` and `A = Phi M^-1 Phi^T` (eq. 9-10).
+/// `P_c`, `A = Phi M^-1 Phi^T` and its inverse (eq. 9-10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImpactMap {
     /// Mass matrix `M(q)`.
@@ -118,6 +138,8 @@ pub struct ImpactMap {
     pub constraint_jacobian: Matrix2x5<f64>,
     /// `A = Phi_q M^-1 Phi_q^T`, the inverse mass seen by the contact point.
     pub contact_compliance: Matrix2<f64>,
+    /// `S = A^-1`, the mass seen by the contact point (kg), `[tangential, normal]` rows.
+    pub contact_mass: Matrix2<f64>,
     /// Dynamically consistent pseudo-inverse `Phi^+ = M^-1 Phi^T A^-1` (eq. 10).
     pub pseudo_inverse: nalgebra::Matrix5x2<f64>,
     /// `P_c = Phi^+ Phi_q` (eq. 9).
@@ -125,26 +147,106 @@ pub struct ImpactMap {
 }
 
 impl ImpactMap {
-    /// Builds the impact map at pose `q` for strike index `strike_index` (assumed validated).
+    /// Builds the impact map at pose `q` for strike index `strike_index` (assumed validated),
+    /// in contact-point coordinates (see the module documentation).
+    ///
+    /// Errors with [`TouchdownError::NotPositiveDefinite`] when `M` (its angle block `M_ff`)
+    /// or `A` (through `S = A^-1`) is not numerically positive definite.
+    #[inline]
     pub fn new(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Result<Self, TouchdownError> {
         let m = mass_matrix(body, q);
         let phi = constraint_jacobian(body, q, strike_index);
-        let chol_m = m
-            .cholesky()
-            .ok_or(TouchdownError::NotPositiveDefinite("the mass matrix M"))?;
-        let w = chol_m.solve(&phi.transpose()); // M^-1 Phi^T
-        let a = phi * w; // Phi M^-1 Phi^T
-        let chol_a = a
-            .cholesky()
-            .ok_or(TouchdownError::NotPositiveDefinite("Phi M^-1 Phi^T"))?;
-        // Phi^+ = W A^-1 = (A^-1 W^T)^T since A is symmetric.
-        let pseudo_inverse = chol_a.solve(&w.transpose()).transpose();
+        let (c0, c1) = (phi[(0, 2)], phi[(1, 2)]);
+
+        // M_z = G^T M G differs from M only in row/column 2 (alpha): with v = M u,
+        // M_z[i][2] = M[i][2] - v_i (i != 2), M_z[2][2] = M[2][2] - 2 v_2 + u.v.
+        let v = |i: usize| c0 * m[(i, 0)] + c1 * m[(i, 1)];
+        let (v0, v1, v2) = (v(0), v(1), v(2));
+        // Free block M_ff (alpha, beta, gamma), lower triangle.
+        let f00 = m[(2, 2)] - 2.0 * v2 + c0 * v0 + c1 * v1;
+        let f10 = m[(3, 2)] - v(3);
+        let f20 = m[(4, 2)] - v(4);
+        let (f11, f21, f22) = (m[(3, 3)], m[(4, 3)], m[(4, 4)]);
+        // Coupling M_fc: rows alpha, beta, gamma; columns x_O, y_O.
+        let coupling = [
+            [m[(0, 2)] - v0, m[(1, 2)] - v1],
+            [m[(0, 3)], m[(1, 3)]],
+            [m[(0, 4)], m[(1, 4)]],
+        ];
+
+        // M_ff = L D L^T (L unit lower triangular): three divisions, no square roots, and
+        // every later step multiplies by the reciprocal pivots.
+        let not_pd = TouchdownError::NotPositiveDefinite("the mass matrix M");
+        let d0 = f00;
+        if !positive(d0) {
+            return Err(not_pd);
+        }
+        let r0 = 1.0 / d0;
+        let l10 = f10 * r0;
+        let l20 = f20 * r0;
+        let d1 = f11 - l10 * f10;
+        if !positive(d1) {
+            return Err(not_pd);
+        }
+        let r1 = 1.0 / d1;
+        let e21 = f21 - l20 * f10; // l21 d1
+        let l21 = e21 * r1;
+        let d2 = f22 - l20 * f20 - l21 * e21;
+        if !positive(d2) {
+            return Err(not_pd);
+        }
+        let r2 = 1.0 / d2;
+
+        // X = M_ff^-1 M_fc, one column at a time: L y = b, then L^T x = D^-1 y.
+        let mut x = [[0.0; 2]; 3];
+        for k in 0..2 {
+            let y0 = coupling[0][k];
+            let y1 = coupling[1][k] - l10 * y0;
+            let y2 = coupling[2][k] - l20 * y0 - l21 * y1;
+            let x2 = y2 * r2;
+            let x1 = y1 * r1 - l21 * x2;
+            let x0 = y0 * r0 - l10 * x1 - l20 * x2;
+            x[0][k] = x0;
+            x[1][k] = x1;
+            x[2][k] = x2;
+        }
+
+        // S = M_cc - M_cf X (symmetric; M_cc is the toe/contact translation block of M).
+        let cx = |a: usize, b: usize| (0..3).map(|r| coupling[r][a] * x[r][b]).sum::<f64>();
+        let s00 = m[(0, 0)] - cx(0, 0);
+        let s01 = m[(0, 1)] - cx(0, 1);
+        let s11 = m[(1, 1)] - cx(1, 1);
+        let det = s00 * s11 - s01 * s01;
+        if !(positive(s00) && positive(det)) {
+            return Err(TouchdownError::NotPositiveDefinite("Phi M^-1 Phi^T"));
+        }
+        let contact_mass = Matrix2::new(s00, s01, s01, s11);
+        let contact_compliance = Matrix2::new(s11, -s01, -s01, s00) / det;
+
+        // Phi^+ = G [I_2; -X]: rows 2-4 are -X, rows 0-1 are I_2 + c X_alpha.
+        #[rustfmt::skip]
+        let pseudo_inverse = nalgebra::Matrix5x2::new(
+            1.0 + c0 * x[0][0], c0 * x[0][1],
+            c1 * x[0][0],       1.0 + c1 * x[0][1],
+            -x[0][0],           -x[0][1],
+            -x[1][0],           -x[1][1],
+            -x[2][0],           -x[2][1],
+        );
+        // P_c = Phi^+ Phi = [Phi^+ | Phi^+ c | 0 0].
+        let mut constrained_projection = Matrix5::zeros();
+        for r in 0..5 {
+            let (p0, p1) = (pseudo_inverse[(r, 0)], pseudo_inverse[(r, 1)]);
+            constrained_projection[(r, 0)] = p0;
+            constrained_projection[(r, 1)] = p1;
+            constrained_projection[(r, 2)] = p0 * c0 + p1 * c1;
+        }
         Ok(ImpactMap {
             mass_matrix: m,
             constraint_jacobian: phi,
-            contact_compliance: a,
+            contact_compliance,
+            contact_mass,
             pseudo_inverse,
-            constrained_projection: pseudo_inverse * phi,
+            constrained_projection,
         })
     }
 
@@ -153,6 +255,12 @@ impl ImpactMap {
         let a = &self.contact_compliance;
         (a[(NORMAL, TANGENTIAL)] / a[(NORMAL, NORMAL)]).abs()
     }
+}
+
+/// `x > 0`, false for NaN: the pivot test of the factorisations.
+#[inline]
+fn positive(x: f64) -> bool {
+    x > 0.0
 }
 
 /// Evaluates one touchdown: the single entry point shared by `footstrike eval`, the daemon and
@@ -176,22 +284,28 @@ pub fn evaluate(body: &Body, touchdown: &Touchdown) -> Result<ImpactReport, Touc
 
     let t = kinetic_energy(m, qdot);
     if !t.is_finite() {
-        return Err(TouchdownError::Overflow {
-            quantity: "the kinetic energy T",
-        });
+        return Err(overflow("the kinetic energy T", qdot));
     }
     if t < f64::MIN_POSITIVE {
         return Err(TouchdownError::ZeroKineticEnergy);
     }
 
-    let constrained_velocity = map.constrained_projection * qdot; // P_c qdot-
+    let phi = &map.constraint_jacobian;
+    let s = &map.contact_mass;
+    let g = phi * qdot; // velocity of the contact point before the impact
+    let s_g = s * g;
+    // Lambda = -A^-1 Phi qdot- = -S Phi qdot-.
+    let impulse = -s_g;
+    let constrained_velocity = map.pseudo_inverse * g; // P_c qdot- = Phi^+ Phi qdot-
     let qdot_plus = qdot - constrained_velocity;
-    let cmske = kinetic_energy(m, &constrained_velocity);
-    let kinetic_energy_after = kinetic_energy(m, &qdot_plus);
-    // Lambda = -A^-1 Phi qdot- = -(Phi^+)^T M qdot-, since (Phi^+)^T M = A^-1 Phi.
-    let impulse = -(map.pseudo_inverse.transpose() * (m * qdot));
-    let p_c = &map.constrained_projection;
-    let effective_mass_matrix = p_c.transpose() * m * p_c;
+    // T_c = 1/2 qdot-^T P_c^T M P_c qdot- = 1/2 g^T S g. 0 <= T_c <= T holds exactly (P_c is an
+    // M-orthogonal projection); clamping removes rounding excursions of a few ulps that would
+    // otherwise put T_c/T just above 1 when the velocity lies (almost) entirely in the
+    // constrained space.
+    let cmske = (0.5 * g.dot(&s_g)).clamp(0.0, t);
+    let kinetic_energy_after = kinetic_energy(m, &qdot_plus).max(0.0);
+    // M_e = P_c^T M P_c = Phi^T A^-1 Phi = Phi^T S Phi.
+    let effective_mass_matrix = phi.transpose() * s * phi;
 
     let report = ImpactReport {
         qdot_plus,
@@ -210,11 +324,19 @@ pub fn evaluate(body: &Body, touchdown: &Touchdown) -> Result<ImpactReport, Touc
         && report.impulse.iter().all(|x| x.is_finite())
         && report.critical_friction.is_finite())
     {
-        return Err(TouchdownError::Overflow {
-            quantity: "the impact result",
-        });
+        return Err(overflow("the impact result", qdot));
     }
     Ok(report)
+}
+
+/// The overflow error, naming the velocity component of largest magnitude.
+fn overflow(quantity: &'static str, qdot: &Vector5<f64>) -> TouchdownError {
+    let index = qdot.iamax();
+    TouchdownError::Overflow {
+        quantity,
+        index,
+        value: qdot[index],
+    }
 }
 
 #[cfg(test)]
