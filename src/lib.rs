@@ -5,4 +5,7 @@
 
 pub mod cli;
 pub mod evaluation;
+pub mod figures;
 pub mod model;
+pub mod service;
+pub mod sweep;

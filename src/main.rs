@@ -17,12 +17,24 @@ struct Cli {
 enum Command {
     /// Evaluate touchdowns: JSON lines in, JSON lines out, or one touchdown from flags.
     Eval(cli::eval::Args),
+    /// Run the daemon: touchdowns in on <prefix>/touchdown, impact results out on <prefix>/impact.
+    Serve(cli::serve::Args),
+    /// Send JSON lines (as for eval) to a running daemon and print its results in input order.
+    Send(cli::send::Args),
+    /// Sweep a grid of touchdowns (strike index, angles, velocities) to CSV or JSON lines.
+    Sweep(cli::sweep::Args),
+    /// Regenerate the paper's Fig. 5, 6 and 7 as SVG and PNG, with the CSV behind each.
+    Figures(cli::figures::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Eval(args) => cli::eval::run(args),
+        Command::Serve(args) => cli::serve::run(args),
+        Command::Send(args) => cli::send::run(args),
+        Command::Sweep(args) => cli::sweep::run(args),
+        Command::Figures(args) => cli::figures::run(args),
     };
     match outcome {
         Ok(code) => code,

@@ -2,6 +2,10 @@
 //! over the library: it parses arguments, does the I/O and calls the model.
 
 pub mod eval;
+pub mod figures;
+pub mod send;
+pub mod serve;
+pub mod sweep;
 
 /// What a subcommand returns: its exit code, or an error printed as `footstrike: <error>`
 /// with exit status 2.

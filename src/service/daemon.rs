@@ -1,0 +1,440 @@
+//! The daemon's event loop: sleep on a WaitSet, answer every touchdown, keep house.
+//!
+//! One thread, one iceoryx2 node. Each wake-up (a touchdown event, the housekeeping tick, or a
+//! stop request) first consumes the pending events and then drains **all** available
+//! touchdowns, answering each with exactly one result followed by a notification. Events are
+//! consumed before samples so that an event whose sample is still on its way is never
+//! swallowed: that sample's own event (sent after it) wakes the loop again, and the tick
+//! drains anything left in any case. With `spin` > 0 the loop busy-polls that long for the
+//! next touchdown after a batch before going back to sleep; when idle it never spins.
+
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use footstrike_msgs::TouchdownState;
+use iceoryx2::node::Node;
+use iceoryx2::prelude::{
+    CallbackProgression, NodeBuilder, NodeName, SignalHandlingMode, WaitSetBuilder,
+};
+use iceoryx2::waitset::WaitSetRunResult;
+
+use super::bodies::Answered;
+use super::config::{ConfigError, DaemonConfig};
+use super::ports::{DaemonPorts, Ipc, PortError};
+use super::shutdown::{Shutdown, StopHandle};
+use super::stats::Stats;
+
+/// Why the daemon could not start or stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The configuration is unusable.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An iceoryx2 service, port or WaitSet could not be set up or used.
+    #[error(transparent)]
+    Port(#[from] PortError),
+    /// The daemon thread panicked.
+    #[error("the daemon thread panicked")]
+    Panicked,
+}
+
+/// The longest the daemon sleeps without looking at its stop flag, dead nodes and buffer.
+const MAX_TICK: Duration = Duration::from_secs(1);
+
+/// How a [`Daemon::run`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// SIGINT or SIGTERM.
+    Signal,
+    /// [`StopHandle::stop`].
+    Handle,
+}
+
+/// A daemon with its services open and its ports created, ready to [`run`](Daemon::run).
+///
+/// Not `Send` (iceoryx2 ports are bound to their thread): create it on the thread that runs
+/// it, or use [`Daemon::spawn`].
+pub struct Daemon {
+    config: DaemonConfig,
+    stats: Stats,
+    stop: StopHandle,
+    // Ports before the node: fields drop in order.
+    ports: DaemonPorts,
+    node: Node<Ipc>,
+}
+
+impl Daemon {
+    /// Creates the node, removes the resources of dead nodes, opens the services and creates
+    /// the ports.
+    pub fn new(config: DaemonConfig) -> Result<Self, DaemonError> {
+        let names = config.service_names();
+        let signal_mode = if config.handle_signals {
+            SignalHandlingMode::HandleTerminationRequests
+        } else {
+            SignalHandlingMode::Disabled
+        };
+        let node_name = NodeName::new("footstrike-serve")
+            .map_err(|e| PortError::new("invalid node name", e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(signal_mode)
+            .create::<Ipc>()
+            .map_err(|e| PortError::new("cannot create the iceoryx2 node", e))?;
+        let mut stats = Stats::default();
+        cleanup_dead_nodes(&node, &mut stats, "at start");
+        let ports = DaemonPorts::open(
+            &node,
+            &names,
+            &config.touchdown_limits,
+            &config.impact_limits,
+            config.slow_subscriber_timeout,
+        )?;
+        let stop = StopHandle::new(names.touchdown.clone(), config.touchdown_limits);
+        Ok(Daemon {
+            config,
+            stats,
+            stop,
+            ports,
+            node,
+        })
+    }
+
+    /// A handle that stops this daemon from any thread.
+    pub fn stop_handle(&self) -> StopHandle {
+        self.stop.clone()
+    }
+
+    /// The configuration it runs with.
+    pub fn config(&self) -> &DaemonConfig {
+        &self.config
+    }
+
+    /// Starts a daemon on its own thread and returns once it is ready (services open, ports
+    /// created) or failed to start.
+    pub fn spawn(config: DaemonConfig) -> Result<RunningDaemon, DaemonError> {
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let prefix = config.prefix.clone();
+        let thread = std::thread::Builder::new()
+            .name(format!("footstrike-serve {prefix}"))
+            .spawn(move || {
+                let daemon = match Daemon::new(config) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                        return Ok(Stats::default());
+                    }
+                };
+                let _ = ready_tx.send(Ok(daemon.stop_handle()));
+                daemon.run().map(|(stats, _)| stats)
+            })
+            .map_err(|e| PortError::new("cannot start the daemon thread", e))?;
+        match ready_rx.recv() {
+            Ok(Ok(stop)) => Ok(RunningDaemon {
+                stop,
+                prefix,
+                thread: Some(thread),
+            }),
+            Ok(Err(e)) => {
+                let _ = thread.join();
+                Err(e)
+            }
+            Err(_) => {
+                let _ = thread.join();
+                Err(DaemonError::Panicked)
+            }
+        }
+    }
+
+    /// Serves until SIGINT/SIGTERM (when [`DaemonConfig::handle_signals`]) or a
+    /// [`StopHandle::stop`], then answers what is already in its buffer and returns the
+    /// counters and why it stopped.
+    pub fn run(self) -> Result<(Stats, StopReason), DaemonError> {
+        let Daemon {
+            config,
+            mut stats,
+            stop,
+            ports,
+            node,
+        } = self;
+        let signal_mode = if config.handle_signals {
+            SignalHandlingMode::HandleTerminationRequests
+        } else {
+            SignalHandlingMode::Disabled
+        };
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(signal_mode)
+            .create::<Ipc>()
+            .map_err(|e| PortError::new("cannot create the WaitSet", e))?;
+        let touchdown_guard = waitset
+            .attach_notification(&ports.touchdown_listener)
+            .map_err(|e| PortError::new("cannot attach the touchdown listener", e))?;
+        let tick = config
+            .stats_interval
+            .min(config.cleanup_interval)
+            .min(MAX_TICK);
+        let tick_guard = waitset
+            .attach_interval(tick)
+            .map_err(|e| PortError::new("cannot attach the housekeeping interval", e))?;
+        let mut shutdown = Shutdown::new(stop, config.handle_signals);
+
+        let names = config.service_names();
+        tracing::info!(
+            prefix = %config.prefix,
+            touchdown = %names.touchdown,
+            impact = %names.impact,
+            body_sets = ?config.bodies.ids().collect::<Vec<_>>(),
+            touchdown_buffer = config.touchdown_limits.subscriber_buffer as u64,
+            impact_buffer = config.impact_limits.subscriber_buffer as u64,
+            spin_us = config.spin.as_micros() as u64,
+            stats_interval_s = config.stats_interval.as_secs_f64(),
+            pid = std::process::id(),
+            "footstrike daemon ready"
+        );
+
+        let mut worker = Worker {
+            config: &config,
+            ports: &ports,
+            stats: &mut stats,
+        };
+        let start = Instant::now();
+        let mut next_stats = start + config.stats_interval;
+        let mut next_cleanup = start + config.cleanup_interval;
+        let mut logged = worker.stats.clone();
+        while !shutdown.requested() {
+            let mut ticked = false;
+            let outcome = waitset.wait_and_process_once(|id| {
+                if id.has_event_from(&tick_guard) {
+                    ticked = true;
+                }
+                // Touchdown events (and anything else) are handled below: whatever woke
+                // us, the buffer is drained.
+                let _ = id.has_event_from(&touchdown_guard);
+                CallbackProgression::Continue
+            });
+            match outcome {
+                Ok(WaitSetRunResult::TerminationRequest) => {
+                    shutdown.set_signalled();
+                    break;
+                }
+                // A signal interrupted the wait; a SIGINT/SIGTERM among them is seen by the
+                // next `shutdown.requested()` or the WaitSet's own check.
+                Ok(WaitSetRunResult::Interrupt) => continue,
+                Ok(_) => {}
+                Err(e) => return Err(PortError::new("the WaitSet failed", e).into()),
+            }
+            worker.serve_available(&mut shutdown);
+            if ticked {
+                let now = Instant::now();
+                if now >= next_cleanup {
+                    cleanup_dead_nodes(&node, worker.stats, "periodic");
+                    ports.slow_subscribers.clear_stalled();
+                    next_cleanup = now + config.cleanup_interval;
+                }
+                if now >= next_stats {
+                    worker.stats.dropped = ports.slow_subscribers.dropped();
+                    worker.stats.log_since(&logged);
+                    logged = worker.stats.clone();
+                    next_stats = now + config.stats_interval;
+                }
+            }
+        }
+
+        let reason = if shutdown.signalled() {
+            StopReason::Signal
+        } else {
+            StopReason::Handle
+        };
+        // Answer what is already buffered. Publishers blocked on a full buffer may keep
+        // refilling it; the bound keeps the stop finite.
+        worker.consume_events();
+        let answered = worker.drain(4 * config.touchdown_limits.subscriber_buffer);
+        worker.stats.dropped = ports.slow_subscribers.dropped();
+        worker.stats.log_since(&logged);
+        tracing::info!(
+            reason = ?reason,
+            answered_while_stopping = answered as u64,
+            received = worker.stats.received,
+            published = worker.stats.published,
+            dropped = worker.stats.dropped,
+            "footstrike daemon stopped"
+        );
+        drop(tick_guard);
+        drop(touchdown_guard);
+        drop(waitset);
+        drop(ports);
+        drop(node);
+        Ok((stats, reason))
+    }
+}
+
+/// The part of the daemon that answers touchdowns.
+struct Worker<'a> {
+    config: &'a DaemonConfig,
+    ports: &'a DaemonPorts,
+    stats: &'a mut Stats,
+}
+
+impl Worker<'_> {
+    /// Consumes the pending wake-up events, then answers everything available until the buffer
+    /// is empty, and with `spin` > 0 keeps answering a steady stream by busy-polling, or until
+    /// a stop is requested between batches.
+    ///
+    /// Events are consumed once, before the first receive, never inside the spin: a touchdown
+    /// that arrives while spinning leaves its event pending, so the WaitSet wakes at once
+    /// and the next pass picks up anything left. Consuming events per touchdown costs two
+    /// syscalls on the critical path and makes every client notification a real `sendto`
+    /// (docs/performance.md measured 2.9x the bare echo's busy-poll round trip with it).
+    fn serve_available(&mut self, shutdown: &mut Shutdown) {
+        let batch = self.config.touchdown_limits.subscriber_buffer.max(1);
+        self.consume_events();
+        while self.drain(batch) == batch {
+            if shutdown.requested() {
+                return;
+            }
+        }
+        if self.config.spin.is_zero() {
+            return;
+        }
+        while self.spin_for_next() {
+            if shutdown.requested() {
+                return;
+            }
+            self.drain(batch);
+        }
+    }
+
+    /// Busy-polls for a touchdown for at most `spin`; true when one is available.
+    fn spin_for_next(&self) -> bool {
+        let until = Instant::now() + self.config.spin;
+        loop {
+            if matches!(self.ports.touchdown_subscriber.has_samples(), Ok(true)) {
+                return true;
+            }
+            if Instant::now() >= until {
+                return false;
+            }
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Consumes the pending touchdown wake-up events without blocking.
+    fn consume_events(&self) {
+        if let Err(e) = self.ports.touchdown_listener.try_wait(|_| {}) {
+            tracing::warn!(error = ?e, "reading touchdown events failed");
+        }
+    }
+
+    /// Answers up to `limit` available touchdowns; returns how many it answered.
+    fn drain(&mut self, limit: usize) -> usize {
+        let mut n = 0;
+        while n < limit {
+            let state: TouchdownState = match self.ports.touchdown_subscriber.receive() {
+                Ok(Some(sample)) => *sample.payload(),
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(error = ?e, "receiving a touchdown failed");
+                    break;
+                }
+            };
+            self.answer(&state);
+            n += 1;
+        }
+        n
+    }
+
+    /// Publishes the one result for `state` and notifies the result listeners.
+    fn answer(&mut self, state: &TouchdownState) {
+        let (result, answered) = self.config.bodies.answer(state, unix_time_ns());
+        self.stats.count(state.source, state.sequence, answered);
+        if let Answered::Rejected(code) = answered {
+            tracing::debug!(
+                source = %state.source,
+                sequence = state.sequence,
+                status = ?code,
+                error_index = result.error_index,
+                error_value = result.error_value,
+                "touchdown rejected"
+            );
+        }
+        match self.ports.impact_publisher.send_copy(result) {
+            Ok(_) => self.stats.published += 1,
+            Err(e) => {
+                self.stats.publish_failures += 1;
+                tracing::error!(
+                    source = %state.source,
+                    sequence = state.sequence,
+                    error = ?e,
+                    "publishing a result failed"
+                );
+            }
+        }
+        if let Err(e) = self.ports.impact_notifier.notify() {
+            tracing::warn!(error = ?e, "notifying result listeners failed");
+        }
+    }
+}
+
+/// Removes the resources of dead nodes (crashed pipelines, clients or daemons), counting and
+/// logging what it removed.
+fn cleanup_dead_nodes(node: &Node<Ipc>, stats: &mut Stats, when: &str) {
+    let state = node.try_cleanup_dead_nodes();
+    stats.dead_nodes_cleaned += state.cleanups;
+    if state.cleanups > 0 {
+        tracing::info!(
+            cleaned = state.cleanups,
+            when,
+            "removed the resources of dead iceoryx2 nodes"
+        );
+    }
+    if state.failed_cleanups > 0 {
+        tracing::warn!(
+            failed = state.failed_cleanups,
+            when,
+            "could not remove the resources of some dead iceoryx2 nodes (permissions, or another \
+             process is cleaning them)"
+        );
+    }
+}
+
+/// Nanoseconds since the Unix epoch (0 if the clock is before 1970).
+fn unix_time_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
+
+/// A daemon running on its own thread (from [`Daemon::spawn`]). Dropping it stops it.
+pub struct RunningDaemon {
+    stop: StopHandle,
+    prefix: String,
+    thread: Option<JoinHandle<Result<Stats, DaemonError>>>,
+}
+
+impl RunningDaemon {
+    /// The service prefix it serves.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// A handle to stop it from elsewhere.
+    pub fn stop_handle(&self) -> StopHandle {
+        self.stop.clone()
+    }
+
+    /// Stops it (after it has answered what it already received) and returns its counters.
+    pub fn stop(mut self) -> Result<Stats, DaemonError> {
+        self.stop.stop();
+        let thread = self.thread.take().expect("joined only once");
+        thread.join().map_err(|_| DaemonError::Panicked)?
+    }
+}
+
+impl Drop for RunningDaemon {
+    fn drop(&mut self) {
+        if let Some(thread) = self.thread.take() {
+            self.stop.stop();
+            let _ = thread.join();
+        }
+    }
+}

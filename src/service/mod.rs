@@ -1,0 +1,38 @@
+//! The daemon (`footstrike serve`): touchdown states in, impact results out, over iceoryx2
+//! zero-copy shared memory.
+//!
+//! Thin glue: every message goes through [`crate::evaluation::impact_result`], the same
+//! function `footstrike eval` uses; this module only moves messages, keeps counters and logs.
+//! See `docs/daemon.md` for the behaviour as seen from outside.
+//!
+//! - [`config`]: defaults and the optional TOML file.
+//! - [`bodies`]: the body-parameter sets and the answer to one message (probe or touchdown).
+//! - [`ports`]: the iceoryx2 services, their QoS, and the slow-subscriber drop policy.
+//! - [`daemon`]: the WaitSet event loop, in-process ([`Daemon::spawn`]) or on the caller's
+//!   thread ([`Daemon::run`]).
+//! - [`stats`]: counters and the periodic stats log.
+//! - [`shutdown`]: SIGINT/SIGTERM and [`StopHandle`].
+//! - [`logging`]: the `tracing` subscriber and iceoryx2's log routing.
+//!
+//! ```no_run
+//! use footstrike::service::{Daemon, DaemonConfig};
+//! let daemon = Daemon::spawn(DaemonConfig::with_prefix("lab3")).unwrap();
+//! // ... clients publish on lab3/touchdown and read lab3/impact ...
+//! let stats = daemon.stop().unwrap();
+//! println!("answered {} touchdowns", stats.received);
+//! ```
+
+pub mod bodies;
+pub mod config;
+pub mod daemon;
+pub mod logging;
+pub mod ports;
+pub mod shutdown;
+pub mod stats;
+
+pub use bodies::{Answered, BodySets};
+pub use config::{ConfigError, DaemonConfig};
+pub use daemon::{Daemon, DaemonError, RunningDaemon, StopReason};
+pub use logging::LogFormat;
+pub use shutdown::StopHandle;
+pub use stats::{SourceStats, Stats};

@@ -1,0 +1,255 @@
+//! Shared helpers of the daemon integration tests: a raw iceoryx2 client built only from the
+//! documented QoS numbers (`ServiceLimits`, safe overflow off, history 0), unique prefixes and
+//! deterministic touchdowns.
+//!
+//! The client deliberately does not use the daemon's own `service::ports` code: it checks that
+//! a client written from `docs/daemon.md` interoperates with the daemon.
+
+#![allow(dead_code)]
+
+pub mod serve;
+
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use footstrike_msgs::service::ServiceLimits;
+use footstrike_msgs::{
+    Foot, ImpactResult, PING_BODY_ID, ServiceNames, SourceId, StatusCode, TouchdownState,
+};
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+/// A service prefix no other test (or test run) uses.
+pub fn unique_prefix(test: &str) -> String {
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    format!(
+        "fs-test/{}/{test}/{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// A raw iceoryx2 client of one daemon: touchdown publisher + notifier, result subscriber +
+/// listener. One per thread (iceoryx2 ports are not `Send`).
+pub struct RawClient {
+    pub publisher: Publisher<ipc::Service, TouchdownState, ()>,
+    pub notifier: Notifier<ipc::Service>,
+    pub subscriber: Subscriber<ipc::Service, ImpactResult, ()>,
+    pub listener: Listener<ipc::Service>,
+    pub node: Node<ipc::Service>,
+}
+
+impl RawClient {
+    /// Opens (or creates) the daemon's services under `prefix`; the result subscriber buffers
+    /// `result_buffer` samples.
+    pub fn connect_with_buffer(prefix: &str, result_buffer: usize) -> RawClient {
+        let names = ServiceNames::new(prefix);
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .expect("node");
+        let td = ServiceLimits::TOUCHDOWN;
+        let im = ServiceLimits::IMPACT;
+        let td_name: ServiceName = names.touchdown.as_str().try_into().unwrap();
+        let im_name: ServiceName = names.impact.as_str().try_into().unwrap();
+        let td_service = node
+            .service_builder(&td_name)
+            .publish_subscribe::<TouchdownState>()
+            .max_publishers(td.max_publishers)
+            .max_subscribers(td.max_subscribers)
+            .max_nodes(td.max_nodes)
+            .subscriber_max_buffer_size(td.subscriber_buffer)
+            .history_size(0)
+            .enable_safe_overflow(false)
+            .open_or_create()
+            .expect("touchdown service");
+        let td_event = node
+            .service_builder(&td_name)
+            .event()
+            .max_notifiers(td.max_publishers)
+            .max_listeners(td.max_subscribers)
+            .max_nodes(td.max_nodes)
+            .open_or_create()
+            .expect("touchdown event");
+        let im_service = node
+            .service_builder(&im_name)
+            .publish_subscribe::<ImpactResult>()
+            .max_publishers(im.max_publishers)
+            .max_subscribers(im.max_subscribers)
+            .max_nodes(im.max_nodes)
+            .subscriber_max_buffer_size(im.subscriber_buffer)
+            .history_size(0)
+            .enable_safe_overflow(false)
+            .open_or_create()
+            .expect("impact service");
+        let im_event = node
+            .service_builder(&im_name)
+            .event()
+            .max_notifiers(im.max_publishers)
+            .max_listeners(im.max_subscribers)
+            .max_nodes(im.max_nodes)
+            .open_or_create()
+            .expect("impact event");
+        let subscriber = im_service
+            .subscriber_builder()
+            .buffer_size(result_buffer)
+            .create()
+            .expect("result subscriber");
+        let listener = im_event.listener_builder().create().expect("listener");
+        let publisher = td_service
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .create()
+            .expect("touchdown publisher");
+        let notifier = td_event.notifier_builder().create().expect("notifier");
+        RawClient {
+            publisher,
+            notifier,
+            subscriber,
+            listener,
+            node,
+        }
+    }
+
+    /// [`RawClient::connect_with_buffer`] with the full result buffer.
+    pub fn connect(prefix: &str) -> RawClient {
+        Self::connect_with_buffer(prefix, ServiceLimits::IMPACT.subscriber_buffer)
+    }
+
+    /// Publishes one touchdown and notifies the daemon.
+    pub fn send(&self, state: &TouchdownState) {
+        self.publisher.send_copy(*state).expect("send touchdown");
+        self.notifier.notify().expect("notify");
+    }
+
+    /// Every result available now.
+    pub fn drain(&self, out: &mut Vec<ImpactResult>) {
+        while let Some(sample) = self.subscriber.receive().expect("receive result") {
+            out.push(*sample.payload());
+        }
+    }
+
+    /// Waits up to `timeout` for a result event, then takes every available result.
+    pub fn wait_and_drain(&self, out: &mut Vec<ImpactResult>, timeout: Duration) {
+        let _ = self.listener.try_wait(|_| {});
+        let before = out.len();
+        self.drain(out);
+        if out.len() == before {
+            let _ = self.listener.timed_wait(|_| {}, timeout);
+            self.drain(out);
+        }
+    }
+
+    /// Sends readiness probes (every 20 ms) until the daemon answers one with `Pong`; returns
+    /// false after `timeout`. Results that are not the pong are discarded.
+    pub fn ping(&self, source: SourceId, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let mut probe = TouchdownState::new(source, u64::MAX, 0.0, [0.0; 5], [0.0; 5]);
+        probe.body_id = PING_BODY_ID;
+        let mut results = Vec::new();
+        while Instant::now() < deadline {
+            self.send(&probe);
+            let until = Instant::now() + Duration::from_millis(20);
+            while Instant::now() < until {
+                self.wait_and_drain(&mut results, Duration::from_millis(5));
+                if results.iter().any(|r| {
+                    r.status_code() == Some(StatusCode::Pong)
+                        && r.source == source
+                        && r.sequence == u64::MAX
+                }) {
+                    return true;
+                }
+                results.clear();
+            }
+        }
+        false
+    }
+
+    /// Collects results (not pongs) of `source` until `n` of them arrived or `timeout` passed.
+    pub fn collect(&self, source: SourceId, n: usize, timeout: Duration) -> Vec<ImpactResult> {
+        let deadline = Instant::now() + timeout;
+        let mut all = Vec::new();
+        let mut mine = Vec::new();
+        while mine.len() < n && Instant::now() < deadline {
+            all.clear();
+            self.wait_and_drain(&mut all, Duration::from_millis(10));
+            mine.extend(all.iter().filter(|r| r.source == source && !is_pong(r)));
+        }
+        mine
+    }
+
+    /// Streams touchdowns `make(0..n)` with at most `window` unanswered at a time, calling
+    /// `on_result` for every result (not pong) of `source`. Returns how many results of `source` arrived.
+    pub fn stream(
+        &self,
+        source: SourceId,
+        n: u64,
+        window: u64,
+        timeout: Duration,
+        make: impl Fn(u64) -> TouchdownState,
+        mut on_result: impl FnMut(&ImpactResult),
+    ) -> u64 {
+        let deadline = Instant::now() + timeout;
+        let (mut sent, mut answered) = (0u64, 0u64);
+        let mut buf = Vec::new();
+        while answered < n && Instant::now() < deadline {
+            while sent < n && sent - answered < window {
+                self.send(&make(sent));
+                sent += 1;
+            }
+            buf.clear();
+            self.wait_and_drain(&mut buf, Duration::from_millis(20));
+            for r in buf.iter().filter(|r| r.source == source && !is_pong(r)) {
+                answered += 1;
+                on_result(r);
+            }
+        }
+        answered
+    }
+}
+
+/// A deterministic, physically plausible touchdown for `(source, sequence)`: strike index,
+/// pose and velocity vary with both, so a result routed to the wrong request does not match.
+pub fn touchdown(source: SourceId, sequence: u64) -> TouchdownState {
+    // SplitMix64 of (pipeline, subject, foot, sequence).
+    let mut x = sequence
+        ^ (u64::from(source.pipeline) << 32)
+        ^ (u64::from(source.subject) << 16)
+        ^ u64::from(source.foot);
+    let mut next = || {
+        x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let s = next();
+    let alpha = -0.3 + 0.6 * next();
+    let beta = -0.1 + 0.4 * next();
+    let gamma = beta + 0.3 * next();
+    let q = [0.0, 0.0, alpha, beta, gamma];
+    let qdot = [
+        2.0 + 3.0 * next(),
+        -0.5 - 1.5 * next(),
+        -5.0 + 10.0 * next(),
+        -3.0 + 6.0 * next(),
+        -3.0 + 6.0 * next(),
+    ];
+    let mut t = TouchdownState::new(source, sequence, s, q, qdot);
+    t.capture_time_ns = 1_000_000_000 + sequence;
+    t
+}
+
+/// Whether `r` answers a readiness probe.
+pub fn is_pong(r: &ImpactResult) -> bool {
+    r.status_code() == Some(StatusCode::Pong)
+}
+
+/// A source id for tests.
+pub fn source(pipeline: u32) -> SourceId {
+    SourceId::new(pipeline, 1, Foot::Left)
+}

@@ -1,0 +1,116 @@
+//! `footstrike serve` as a child process of a test.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The `footstrike` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_footstrike");
+
+/// A running `footstrike serve` with its stderr collected line by line.
+pub struct Serve {
+    pub child: Child,
+    lines: Receiver<String>,
+    all: Arc<Mutex<Vec<String>>>,
+}
+
+impl Serve {
+    pub fn start(args: &[&str]) -> Serve {
+        let mut child = Command::new(BIN)
+            .arg("serve")
+            .args(args)
+            .env("RUST_LOG", "info")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start footstrike serve");
+        let stderr = child.stderr.take().unwrap();
+        let (tx, lines) = channel();
+        let all = Arc::new(Mutex::new(Vec::new()));
+        let keep = all.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                keep.lock().unwrap().push(line.clone());
+                let _ = tx.send(line);
+            }
+        });
+        Serve { child, lines, all }
+    }
+
+    /// Starts it and waits for its "ready" line.
+    pub fn ready(args: &[&str]) -> Serve {
+        let mut s = Serve::start(args);
+        assert!(
+            s.wait_for("footstrike daemon ready", Duration::from_secs(20)),
+            "no ready line; stderr: {:?}",
+            s.log()
+        );
+        s
+    }
+
+    pub fn wait_for(&mut self, needle: &str, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(line) if line.contains(needle) => return true,
+                Ok(_) => {}
+                Err(RecvTimeoutError::Timeout) | Err(RecvTimeoutError::Disconnected) => {
+                    return false;
+                }
+            }
+        }
+    }
+
+    pub fn log(&self) -> Vec<String> {
+        self.all.lock().unwrap().clone()
+    }
+
+    pub fn signal(&self, signal: &str) {
+        let ok = Command::new("kill")
+            .args([&format!("-{signal}"), &self.child.id().to_string()])
+            .status()
+            .expect("kill")
+            .success();
+        assert!(ok, "kill -{signal} failed");
+    }
+
+    pub fn wait_exit(&mut self, timeout: Duration) -> ExitStatus {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                // Let the reader thread take the last lines.
+                std::thread::sleep(Duration::from_millis(50));
+                return status;
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("footstrike serve did not exit; stderr: {:?}", self.log());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Serve {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// Writes `text` to a temporary file unique to this process and `name`.
+pub fn temp_file(name: &str, text: &str) -> PathBuf {
+    let path = std::env::temp_dir().join(format!(
+        "footstrike-test-{}-{name}.toml",
+        std::process::id()
+    ));
+    std::fs::write(&path, text).unwrap();
+    path
+}
