@@ -1,0 +1,564 @@
+//! [`Client`]: one connection to a footstrike daemon.
+
+use std::collections::VecDeque;
+use std::hash::{BuildHasher, Hasher};
+use std::time::{Duration, Instant};
+
+use footstrike_msgs::service::ServiceLimits;
+use footstrike_msgs::{
+    ImpactResult, PING_BODY_ID, SCHEMA_VERSION, ServiceNames, SourceId, StatusCode, TouchdownState,
+};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::error::ClientError;
+use crate::pending::{Match, Pending, Ticket};
+use crate::services;
+
+/// Sequence numbers of readiness probes start here, far above any touchdown's.
+const PROBE_SEQUENCE_BASE: u64 = 1 << 63;
+/// First and largest pause between two readiness probes.
+const PROBE_INTERVAL: (Duration, Duration) = (Duration::from_millis(5), Duration::from_millis(200));
+/// Most samples taken from the result buffer in one go.
+const MAX_DRAIN: usize = ServiceLimits::IMPACT.subscriber_buffer;
+
+/// One received item: what a result means for this client.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reply {
+    /// The result of a touchdown this client submitted (evaluated or rejected: see
+    /// [`ImpactResult::status_code`]).
+    Result(ImpactResult),
+    /// A touchdown this client submitted whose result was lost: the daemon answered a later
+    /// touchdown of the same source first. Reported just before that later result.
+    Lost(Ticket),
+    /// The result of a touchdown that [`Client::evaluate`] had given up on after its timeout.
+    Late(ImpactResult),
+    /// A further result for a touchdown that was already answered (two daemons on one
+    /// prefix?).
+    Duplicate(ImpactResult),
+    /// A result for this client's source with a sequence number it never submitted (another
+    /// client using the same source id?).
+    Unknown(ImpactResult),
+}
+
+impl Reply {
+    /// The touchdown this reply is about.
+    pub fn ticket(&self) -> Ticket {
+        match self {
+            Reply::Lost(t) => *t,
+            Reply::Result(r) | Reply::Late(r) | Reply::Duplicate(r) | Reply::Unknown(r) => {
+                Ticket::of_result(r)
+            }
+        }
+    }
+}
+
+/// Counters of one client, since it connected.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ClientStats {
+    /// Touchdowns published.
+    pub submitted: u64,
+    /// [`Reply::Result`]s received.
+    pub results: u64,
+    /// [`Reply::Lost`] touchdowns.
+    pub lost: u64,
+    /// [`Reply::Late`] results.
+    pub late: u64,
+    /// [`Reply::Duplicate`] results.
+    pub duplicates: u64,
+    /// [`Reply::Unknown`] results.
+    pub unknown: u64,
+    /// Results for other clients' sources, skipped.
+    pub foreign: u64,
+    /// Readiness probes published.
+    pub probes: u64,
+}
+
+/// How to connect: prefix, source id, timeouts and the in-flight limit.
+#[derive(Debug, Clone)]
+pub struct ClientBuilder {
+    prefix: String,
+    source: Option<SourceId>,
+    ready_timeout: Duration,
+    max_in_flight: usize,
+}
+
+impl ClientBuilder {
+    /// Default ready timeout of [`ClientBuilder::connect`].
+    pub const DEFAULT_READY_TIMEOUT: Duration = Duration::from_secs(5);
+    /// Default [`ClientBuilder::max_in_flight`].
+    pub const DEFAULT_MAX_IN_FLIGHT: usize = 256;
+    /// Largest allowed [`ClientBuilder::max_in_flight`]: half the result buffer, so that the
+    /// client's own results always fit in its buffer and the daemon never waits on it.
+    pub const MAX_IN_FLIGHT_LIMIT: usize = ServiceLimits::IMPACT.subscriber_buffer / 2;
+
+    /// A builder for the daemon serving `prefix` (e.g.
+    /// [`DEFAULT_PREFIX`](footstrike_msgs::service::DEFAULT_PREFIX)).
+    pub fn new(prefix: &str) -> Self {
+        ClientBuilder {
+            prefix: prefix.to_owned(),
+            source: None,
+            ready_timeout: Self::DEFAULT_READY_TIMEOUT,
+            max_in_flight: Self::DEFAULT_MAX_IN_FLIGHT,
+        }
+    }
+
+    /// The source id stamped on every touchdown sent with [`Client::submit`]. Default: a
+    /// random pipeline number, subject 0, foot unknown, so that two clients never share one.
+    pub fn source(mut self, source: SourceId) -> Self {
+        self.source = Some(source);
+        self
+    }
+
+    /// How long [`ClientBuilder::connect`] waits for the daemon's answer to its readiness
+    /// probe. Default 5 s.
+    pub fn ready_timeout(mut self, timeout: Duration) -> Self {
+        self.ready_timeout = timeout;
+        self
+    }
+
+    /// Most touchdowns awaiting their results at once; [`Client::submit`] fails with
+    /// [`ClientError::InFlightLimit`] beyond. Clamped to `1..=`[`Self::MAX_IN_FLIGHT_LIMIT`].
+    /// Default 256.
+    pub fn max_in_flight(mut self, n: usize) -> Self {
+        self.max_in_flight = n.clamp(1, Self::MAX_IN_FLIGHT_LIMIT);
+        self
+    }
+
+    /// Opens the ports and waits for the daemon: [`ClientBuilder::open`] then
+    /// [`Client::wait_ready`] with the ready timeout. Fails with
+    /// [`ClientError::NotReachable`] when no daemon answers in time.
+    pub fn connect(self) -> Result<Client, ClientError> {
+        let timeout = self.ready_timeout;
+        let mut client = self.open()?;
+        client.wait_ready(timeout)?;
+        Ok(client)
+    }
+
+    /// Opens the ports without waiting for a daemon. [`Client::submit`] refuses to send until
+    /// [`Client::wait_ready`] has succeeded.
+    pub fn open(self) -> Result<Client, ClientError> {
+        let names = ServiceNames::new(&self.prefix);
+        let touchdown_name = services::service_name(&names.touchdown, &self.prefix)?;
+        let impact_name = services::service_name(&names.impact, &self.prefix)?;
+        let node_name = NodeName::new("footstrike-client")
+            .map_err(|e| ClientError::ipc("naming the node", e))?;
+        // No signal handlers: Ctrl-C keeps the application's own behaviour.
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| ClientError::ipc("creating the node", e))?;
+
+        let touchdown = services::open_publish_subscribe::<TouchdownState>(
+            &node,
+            &touchdown_name,
+            ServiceLimits::TOUCHDOWN,
+        )?;
+        let touchdown_event =
+            services::open_event(&node, &touchdown_name, ServiceLimits::TOUCHDOWN)?;
+        let impact = services::open_publish_subscribe::<ImpactResult>(
+            &node,
+            &impact_name,
+            ServiceLimits::IMPACT,
+        )?;
+        let impact_event = services::open_event(&node, &impact_name, ServiceLimits::IMPACT)?;
+
+        let publisher = touchdown
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .create()
+            .map_err(|e| ClientError::ipc("creating the touchdown publisher", e))?;
+        let notifier = touchdown_event
+            .notifier_builder()
+            .create()
+            .map_err(|e| ClientError::ipc("creating the touchdown notifier", e))?;
+        let subscriber = impact
+            .subscriber_builder()
+            .create()
+            .map_err(|e| ClientError::ipc("creating the result subscriber", e))?;
+        let listener = impact_event
+            .listener_builder()
+            .create()
+            .map_err(|e| ClientError::ipc("creating the result listener", e))?;
+
+        let source = self
+            .source
+            .unwrap_or_else(|| SourceId::new(random_u64() as u32, 0, Default::default()));
+        tracing::debug!(prefix = %self.prefix, %source, "footstrike client opened");
+        Ok(Client {
+            prefix: self.prefix,
+            source,
+            next_sequence: 0,
+            max_in_flight: self.max_in_flight,
+            pending: Pending::new(),
+            queue: VecDeque::new(),
+            ready: false,
+            probe_nonce: 0,
+            stats: ClientStats::default(),
+            publisher,
+            notifier,
+            subscriber,
+            listener,
+            _node: node,
+        })
+    }
+}
+
+/// A connection to the footstrike daemon serving one prefix.
+///
+/// Publishes [`TouchdownState`]s on `<prefix>/touchdown` (waking the daemon through the paired
+/// event after every one) and receives [`ImpactResult`]s from `<prefix>/impact`, keeping only
+/// the results of its own touchdowns, matched by `(source, sequence)` ([`Ticket`]).
+///
+/// **One thread.** iceoryx2's ports are not `Send`: a `Client` lives and dies on the thread
+/// that opened it. Open one client per thread.
+///
+/// Waiting ([`Client::recv_timeout`], [`Client::evaluate`], [`Client::wait_ready`]) sleeps on
+/// the result event and is bounded by its timeout; nothing busy-spins.
+pub struct Client {
+    prefix: String,
+    source: SourceId,
+    next_sequence: u64,
+    max_in_flight: usize,
+    pending: Pending<()>,
+    /// Received replies not yet handed out.
+    queue: VecDeque<Reply>,
+    ready: bool,
+    /// Nonce of the current readiness probe, in its `capture_time_ns`.
+    probe_nonce: u64,
+    stats: ClientStats,
+    publisher: Publisher<ipc::Service, TouchdownState, ()>,
+    notifier: Notifier<ipc::Service>,
+    subscriber: Subscriber<ipc::Service, ImpactResult, ()>,
+    listener: Listener<ipc::Service>,
+    // Dropped last: the ports above belong to it.
+    _node: Node<ipc::Service>,
+}
+
+impl std::fmt::Debug for Client {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Client")
+            .field("prefix", &self.prefix)
+            .field("source", &self.source)
+            .field("next_sequence", &self.next_sequence)
+            .field("in_flight", &self.pending.len())
+            .field("ready", &self.ready)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Client {
+    /// Connects to the daemon serving `prefix` with the defaults of [`ClientBuilder`]: waits
+    /// up to 5 s for it to answer the readiness probe.
+    pub fn connect(prefix: &str) -> Result<Client, ClientError> {
+        ClientBuilder::new(prefix).connect()
+    }
+
+    /// A [`ClientBuilder`] for `prefix`.
+    pub fn builder(prefix: &str) -> ClientBuilder {
+        ClientBuilder::new(prefix)
+    }
+
+    /// The service prefix.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// The source id [`Client::submit`] stamps on touchdowns.
+    pub fn source(&self) -> SourceId {
+        self.source
+    }
+
+    /// The sequence number the next [`Client::submit`] will use.
+    pub fn next_sequence(&self) -> u64 {
+        self.next_sequence
+    }
+
+    /// Touchdowns awaiting their results.
+    pub fn in_flight(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// The in-flight limit ([`ClientBuilder::max_in_flight`]).
+    pub fn max_in_flight(&self) -> usize {
+        self.max_in_flight
+    }
+
+    /// Whether the readiness handshake has succeeded.
+    pub fn is_ready(&self) -> bool {
+        self.ready
+    }
+
+    /// Counters since the client opened.
+    pub fn stats(&self) -> ClientStats {
+        self.stats
+    }
+
+    /// The readiness handshake: publishes a probe (`body_id` = [`PING_BODY_ID`]) and waits for
+    /// the daemon's [`StatusCode::Pong`], re-publishing the probe with growing pauses (5 ms to
+    /// 200 ms), since a probe published before the daemon's subscriber connected is lost
+    /// without an error. Only then can touchdowns be sent without silent loss. Results that
+    /// arrive meanwhile are kept for [`Client::try_recv`].
+    ///
+    /// Fails with [`ClientError::NotReachable`] when no answer comes within `timeout`.
+    pub fn wait_ready(&mut self, timeout: Duration) -> Result<(), ClientError> {
+        let start = Instant::now();
+        let deadline = start + timeout;
+        self.ready = false;
+        self.probe_nonce = random_u64() | 1;
+        let mut pause = PROBE_INTERVAL.0;
+        let mut next_probe = start;
+        loop {
+            let now = Instant::now();
+            if now >= next_probe {
+                self.send_probe()?;
+                next_probe = now + pause;
+                pause = (pause * 2).min(PROBE_INTERVAL.1);
+            }
+            self.poll()?;
+            if self.ready {
+                tracing::debug!(prefix = %self.prefix, elapsed = ?start.elapsed(), "daemon ready");
+                return Ok(());
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(ClientError::NotReachable {
+                    prefix: self.prefix.clone(),
+                    timeout,
+                });
+            }
+            self.wait_event(next_probe.min(deadline) - now)?;
+        }
+    }
+
+    /// Publishes `state` with this client's source and the next sequence number (both
+    /// overwritten; everything else, including `version` and `body_id`, as given). Does not
+    /// wait for the result; returns the ticket it will be matched by.
+    ///
+    /// Fails without sending when the client is not ready ([`ClientError::NotReady`]), when
+    /// [`Client::max_in_flight`] results are outstanding ([`ClientError::InFlightLimit`]), or
+    /// when `body_id` is [`PING_BODY_ID`]. Blocks while the daemon's input buffer is full
+    /// (backpressure, never loss).
+    pub fn submit(&mut self, mut state: TouchdownState) -> Result<Ticket, ClientError> {
+        state.source = self.source;
+        state.sequence = self.next_sequence;
+        let ticket = self.submit_raw(state)?;
+        self.next_sequence += 1;
+        Ok(ticket)
+    }
+
+    /// Publishes `state` exactly as given, with the caller's own source and sequence (e.g. a
+    /// pipeline with its own numbering). Its results are matched like those of
+    /// [`Client::submit`]; a `(source, sequence)` already in flight is refused
+    /// ([`ClientError::SequenceInFlight`]).
+    pub fn submit_raw(&mut self, state: TouchdownState) -> Result<Ticket, ClientError> {
+        if !self.ready {
+            return Err(ClientError::NotReady);
+        }
+        if state.body_id == PING_BODY_ID {
+            return Err(ClientError::ReservedBodyId);
+        }
+        if self.pending.len() >= self.max_in_flight {
+            return Err(ClientError::InFlightLimit {
+                limit: self.max_in_flight,
+            });
+        }
+        // Keep the result buffer empty of other clients' results.
+        self.poll()?;
+        let ticket = Ticket::of_state(&state);
+        if self.pending.insert(ticket, ()).is_err() {
+            return Err(ClientError::SequenceInFlight(ticket));
+        }
+        match self.publish(state) {
+            Ok(0) => {
+                // No daemon subscribes any more: nobody will answer.
+                self.pending.give_up(ticket);
+                self.ready = false;
+                return Err(ClientError::Disconnected);
+            }
+            Ok(_) => {}
+            Err(e) => {
+                self.pending.give_up(ticket);
+                return Err(e);
+            }
+        }
+        self.stats.submitted += 1;
+        Ok(ticket)
+    }
+
+    /// The next reply, if one has arrived; never blocks.
+    pub fn try_recv(&mut self) -> Result<Option<Reply>, ClientError> {
+        if self.queue.is_empty() {
+            self.poll()?;
+        }
+        Ok(self.queue.pop_front())
+    }
+
+    /// The next reply, waiting up to `timeout` for it ([`ClientError::Timeout`] after that).
+    /// Sleeps on the daemon's result event between checks.
+    pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Reply, ClientError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(reply) = self.try_recv()? {
+                return Ok(reply);
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(ClientError::Timeout { timeout });
+            }
+            self.wait_event(deadline - now)?;
+        }
+    }
+
+    /// Round trip: submits `state` ([`Client::submit`]) and waits up to `timeout` for its
+    /// result. A rejected input is an `Ok` result with an error status, not an `Err`.
+    ///
+    /// Replies to earlier touchdowns that arrive meanwhile stay queued for
+    /// [`Client::try_recv`]. On timeout the touchdown is given up: it no longer counts as in
+    /// flight, and should its result come after all it is reported as [`Reply::Late`].
+    pub fn evaluate(
+        &mut self,
+        state: TouchdownState,
+        timeout: Duration,
+    ) -> Result<ImpactResult, ClientError> {
+        let deadline = Instant::now() + timeout;
+        let ticket = self.submit(state)?;
+        let mut scanned = 0;
+        loop {
+            while scanned < self.queue.len() {
+                if self.queue[scanned].ticket() == ticket {
+                    match self.queue.remove(scanned) {
+                        Some(Reply::Result(r)) => return Ok(r),
+                        Some(Reply::Lost(t)) => return Err(ClientError::Lost(t)),
+                        // Duplicates or unknowns of an earlier use of the ticket: skip.
+                        Some(other) => {
+                            self.queue.insert(scanned, other);
+                            scanned += 1;
+                        }
+                        None => unreachable!("index checked against the queue length"),
+                    }
+                } else {
+                    scanned += 1;
+                }
+            }
+            if self.poll()? > 0 {
+                continue;
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                self.pending.give_up(ticket);
+                return Err(ClientError::Timeout { timeout });
+            }
+            self.wait_event(deadline - now)?;
+        }
+    }
+
+    /// Publishes one sample and wakes the daemon; returns how many subscribers received it.
+    fn publish(&mut self, state: TouchdownState) -> Result<usize, ClientError> {
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| ClientError::ipc("loaning a touchdown sample", e))?;
+        let receivers = sample
+            .write_payload(state)
+            .send()
+            .map_err(|e| ClientError::ipc("publishing a touchdown", e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| ClientError::ipc("notifying the daemon", e))?;
+        Ok(receivers)
+    }
+
+    fn send_probe(&mut self) -> Result<(), ClientError> {
+        let probe = TouchdownState {
+            version: SCHEMA_VERSION,
+            body_id: PING_BODY_ID,
+            source: self.source,
+            sequence: PROBE_SEQUENCE_BASE + self.stats.probes,
+            capture_time_ns: self.probe_nonce,
+            ..TouchdownState::default()
+        };
+        self.publish(probe)?;
+        self.stats.probes += 1;
+        Ok(())
+    }
+
+    /// Takes what the result buffer holds (at most one buffer's worth) and classifies it;
+    /// returns how many replies were queued.
+    fn poll(&mut self) -> Result<usize, ClientError> {
+        let before = self.queue.len();
+        for _ in 0..MAX_DRAIN {
+            let result = match self.subscriber.receive() {
+                Ok(Some(sample)) => *sample.payload(),
+                Ok(None) => break,
+                Err(e) => return Err(ClientError::ipc("receiving a result", e)),
+            };
+            self.classify(result);
+        }
+        Ok(self.queue.len() - before)
+    }
+
+    fn classify(&mut self, r: ImpactResult) {
+        if r.status == StatusCode::Pong as u32 {
+            if r.source == self.source && r.capture_time_ns == self.probe_nonce {
+                self.ready = true;
+            }
+            return;
+        }
+        match self.pending.on_result(&r) {
+            Match::Answer { result, lost, .. } => {
+                self.push_lost(lost);
+                self.stats.results += 1;
+                self.queue.push_back(Reply::Result(result));
+            }
+            Match::Late { result, lost, .. } => {
+                self.push_lost(lost);
+                self.stats.late += 1;
+                self.queue.push_back(Reply::Late(result));
+            }
+            Match::Duplicate(result) => {
+                self.stats.duplicates += 1;
+                self.queue.push_back(Reply::Duplicate(result));
+            }
+            Match::Unknown(result) => {
+                self.stats.unknown += 1;
+                self.queue.push_back(Reply::Unknown(result));
+            }
+            Match::Foreign(_) => self.stats.foreign += 1,
+        }
+    }
+
+    fn push_lost(&mut self, lost: Vec<(Ticket, ())>) {
+        for (ticket, ()) in lost {
+            tracing::warn!(source = %ticket.source, sequence = ticket.sequence, "result lost");
+            self.stats.lost += 1;
+            self.queue.push_back(Reply::Lost(ticket));
+        }
+    }
+
+    /// Sleeps until the daemon signals a result or `timeout` passes.
+    fn wait_event(&self, timeout: Duration) -> Result<(), ClientError> {
+        self.listener
+            .timed_wait(|_| {}, timeout)
+            .map(|_| ())
+            .map_err(|e| ClientError::ipc("waiting for a result", e))
+    }
+}
+
+/// A random number from the standard library's randomly keyed hasher, mixed with the time and
+/// the process id.
+fn random_u64() -> u64 {
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u32(std::process::id());
+    h.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0),
+    );
+    h.finish()
+}

@@ -1,0 +1,120 @@
+//! [`ClientError`]: everything a [`Client`](crate::Client) call can fail with.
+
+use std::fmt;
+use std::time::Duration;
+
+use crate::pending::Ticket;
+
+/// Why a [`Client`](crate::Client) call failed. Rejected *inputs* are not errors: the daemon
+/// answers them with an [`ImpactResult`](footstrike_msgs::ImpactResult) whose status says why.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ClientError {
+    /// The prefix does not give valid iceoryx2 service names.
+    InvalidPrefix {
+        /// The prefix as given.
+        prefix: String,
+        /// What iceoryx2 objected to.
+        reason: String,
+    },
+    /// No daemon answered the readiness probe within `timeout`: nothing serves `prefix`.
+    NotReachable {
+        /// The service prefix.
+        prefix: String,
+        /// How long the client waited.
+        timeout: Duration,
+    },
+    /// [`Client::submit`](crate::Client::submit) before the readiness handshake succeeded:
+    /// the touchdown could have been lost silently, so it was not sent.
+    NotReady,
+    /// The touchdown reached no subscriber: the daemon has gone. It was not sent; call
+    /// [`Client::wait_ready`](crate::Client::wait_ready) to wait for a daemon again.
+    Disconnected,
+    /// No result arrived within the timeout.
+    Timeout {
+        /// How long the client waited.
+        timeout: Duration,
+    },
+    /// The daemon answered a later touchdown of the same source first: this one's result
+    /// was lost.
+    Lost(Ticket),
+    /// Already [`max_in_flight`](crate::ClientBuilder::max_in_flight) touchdowns await their
+    /// results; receive some before submitting more.
+    InFlightLimit {
+        /// The limit.
+        limit: usize,
+    },
+    /// The `(source, sequence)` of this touchdown is already awaiting a result.
+    SequenceInFlight(Ticket),
+    /// `body_id` is [`PING_BODY_ID`](footstrike_msgs::PING_BODY_ID), reserved for the
+    /// readiness probe.
+    ReservedBodyId,
+    /// An iceoryx2 call failed.
+    Ipc {
+        /// What the client was doing.
+        action: &'static str,
+        /// iceoryx2's error.
+        message: String,
+    },
+}
+
+impl ClientError {
+    /// An iceoryx2 failure while doing `action`.
+    pub(crate) fn ipc(action: &'static str, e: impl fmt::Debug) -> Self {
+        ClientError::Ipc {
+            action,
+            message: format!("{e:?}"),
+        }
+    }
+}
+
+impl fmt::Display for ClientError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ClientError::InvalidPrefix { prefix, reason } => {
+                write!(f, "service prefix {prefix:?} is not valid: {reason}")
+            }
+            ClientError::NotReachable { prefix, timeout } => write!(
+                f,
+                "no footstrike daemon answered on prefix {prefix:?} within {timeout:?} \
+                 (is `footstrike serve --prefix {prefix}` running?)"
+            ),
+            ClientError::NotReady => write!(
+                f,
+                "the client has not completed the readiness handshake with the daemon \
+                 (call wait_ready first)"
+            ),
+            ClientError::Disconnected => write!(
+                f,
+                "the touchdown reached no daemon (it has stopped); nothing was sent"
+            ),
+            ClientError::Timeout { timeout } => {
+                write!(f, "no result from the daemon within {timeout:?}")
+            }
+            ClientError::Lost(t) => write!(
+                f,
+                "the result of touchdown {} #{} was lost (the daemon answered a later one first)",
+                t.source, t.sequence
+            ),
+            ClientError::InFlightLimit { limit } => write!(
+                f,
+                "{limit} touchdowns already await their results; receive before submitting more"
+            ),
+            ClientError::SequenceInFlight(t) => write!(
+                f,
+                "touchdown {} #{} is already awaiting its result",
+                t.source, t.sequence
+            ),
+            ClientError::ReservedBodyId => write!(
+                f,
+                "body_id {} is reserved for the readiness probe",
+                footstrike_msgs::PING_BODY_ID
+            ),
+            ClientError::Ipc { action, message } => {
+                write!(f, "iceoryx2 failure while {action}: {message}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ClientError {}

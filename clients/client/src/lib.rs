@@ -1,0 +1,51 @@
+//! Client of the footstrike daemon (`footstrike serve`): submit touchdown states, receive
+//! impact results, over iceoryx2 zero-copy shared memory.
+//!
+//! ```no_run
+//! use std::time::Duration;
+//! use footstrike_client::{Client, ClientError};
+//! use footstrike_msgs::{SourceId, TouchdownState};
+//!
+//! # fn main() -> Result<(), ClientError> {
+//! // Waits up to 5 s for the daemon on prefix "footstrike" to answer a readiness probe.
+//! let mut client = Client::connect("footstrike")?;
+//! // Heel strike, knee extended 15 degrees behind, falling at 1 m/s.
+//! let touchdown = TouchdownState::new(
+//!     SourceId::default(), // source and sequence are set by the client
+//!     0,
+//!     0.0,
+//!     [0.0, 0.0, 0.0, 15f64.to_radians(), 15f64.to_radians()],
+//!     [0.0, -1.0, 0.0, 0.0, 0.0],
+//! );
+//! let result = client.evaluate(touchdown, Duration::from_secs(1))?;
+//! println!("T_c/T = {:.3}", result.cmske_ratio);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! - [`Client`]: one connection (one thread: iceoryx2 ports are not `Send`).
+//!   [`Client::evaluate`] is a blocking round trip; [`Client::submit`] with
+//!   [`Client::try_recv`] / [`Client::recv_timeout`] pipelines many touchdowns.
+//! - [`Pending`]: matches results to touchdowns by `(source, sequence)` ([`Ticket`]) and
+//!   reports lost, duplicate and unknown results; the client uses it internally, and it is
+//!   public for callers that track touchdowns of their own.
+//! - [`ClientError`]: typed errors; the library never panics on the daemon's behaviour.
+//!
+//! Wire types come from [`footstrike_msgs`]; the services are `<prefix>/touchdown` and
+//! `<prefix>/impact`, opened with [`footstrike_msgs::service::ServiceLimits`], exactly as the
+//! daemon opens them.
+
+mod client;
+mod error;
+pub mod pending;
+mod services;
+
+pub use client::{Client, ClientBuilder, ClientStats, Reply};
+pub use error::ClientError;
+pub use footstrike_msgs;
+pub use pending::{Match, Pending, Ticket};
+
+/// The README's example, compiled as a doc test so that it cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeExample;
