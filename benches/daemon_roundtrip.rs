@@ -1,0 +1,1440 @@
+//! Round-trip latency and pipelined throughput of `footstrike serve`, measured in the same run
+//! beside a bare iceoryx2 echo of the same payloads (`TouchdownState`, 120 B, in;
+//! `ImpactResult`, 160 B, out), and the daemon's idle CPU.
+//!
+//! ```text
+//! cargo bench --bench daemon_roundtrip              # full run, about a minute
+//! cargo bench --bench daemon_roundtrip -- --quick   # a few seconds (or FOOTSTRIKE_BENCH_QUICK=1)
+//! cargo bench --bench daemon_roundtrip -- --against P # only the client, against a running server
+//! ```
+//!
+//! `FOOTSTRIKE_BENCH_SPIN_US` (default 50) sets `--spin-us` of the spinning daemon.
+//!
+//! Both servers speak the daemon's protocol: pub/sub services `<prefix>/touchdown` and
+//! `<prefix>/impact` with the QoS of [`ServiceLimits`], each paired with an event service of the
+//! same name, and a notification after every sample. The client code is the same for both
+//! servers; only what answers differs:
+//!
+//! - **echo**: a thread of this process with its own node that copies source and sequence into
+//!   an `ImpactResult` and publishes it. It either busy-polls its subscriber (`busy`) or sleeps
+//!   on a WaitSet attached to the touchdown listener (`event`).
+//! - **echo+model**: the same, but it answers with [`impact_result`], the daemon's one path to
+//!   the model: it separates the model's compute time from the daemon's glue.
+//! - **daemon**: the built `footstrike serve --prefix <unique>` as a child process.
+//!
+//! Modes of the client: `busy` spins on its subscriber for the answer; `event` sleeps on a
+//! WaitSet attached to the impact listener. Pipelined throughput: the client keeps a bounded
+//! window of touchdowns in flight and busy-polls for the answers.
+//!
+//! Only same-run ratios count: on the 2-core VM the absolute figures follow the machine's load.
+
+use std::cell::Cell;
+use std::error::Error;
+use std::fmt::Debug;
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use footstrike::evaluation::impact_result;
+use footstrike::model::Body;
+use footstrike_msgs::service::ServiceLimits;
+use footstrike_msgs::{
+    Foot, ImpactResult, PING_BODY_ID, ServiceNames, SourceId, StatusCode, TouchdownState,
+};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+type Svc = ipc::Service;
+type BenchResult<T> = Result<T, Box<dyn Error>>;
+
+/// How long any single answer may take before the bench gives up.
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
+/// Drain a listener that nobody sleeps on after this many samples (untimed).
+const DRAIN_EVERY: u64 = 256;
+
+/// How often the busy echo consumes its touchdown events: every [`DRAIN_EVERY`] samples, or
+/// every `FOOTSTRIKE_BENCH_ECHO_DRAIN` samples (1 = after each, as a daemon that consumes
+/// events before every receive does; a diagnostic).
+fn echo_drain_every() -> u64 {
+    std::env::var("FOOTSTRIKE_BENCH_ECHO_DRAIN")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(DRAIN_EVERY)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Settings
+
+/// Sample counts of one run.
+#[derive(Debug, Clone, Copy)]
+struct Settings {
+    quick: bool,
+    /// Round trips discarded before recording.
+    warmup: usize,
+    /// Recorded round trips per (mode, server).
+    samples: usize,
+    /// Touchdowns per throughput run.
+    throughput_msgs: u64,
+    /// Touchdowns in flight at most during a throughput run.
+    window: u64,
+    /// Idle time over which the daemon's CPU is measured.
+    idle: Duration,
+    /// Calls of `impact_result` for the in-process compute time.
+    model_calls: usize,
+    /// Blocks per row, interleaved across the servers.
+    rounds: usize,
+}
+
+impl Settings {
+    fn from_env() -> Self {
+        let quick = std::env::args().any(|a| a == "--quick")
+            || std::env::var("FOOTSTRIKE_BENCH_QUICK").is_ok_and(|v| !v.is_empty() && v != "0");
+        if quick {
+            Settings {
+                quick,
+                warmup: 200,
+                samples: 2_000,
+                throughput_msgs: 50_000,
+                window: 64,
+                idle: Duration::from_secs(2),
+                model_calls: 20_000,
+                rounds: 4,
+            }
+        } else {
+            Settings {
+                quick,
+                warmup: 2_000,
+                samples: 20_000,
+                throughput_msgs: 400_000,
+                window: 64,
+                idle: Duration::from_secs(10),
+                model_calls: 200_000,
+                rounds: 20,
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Services with the daemon's QoS
+
+/// How a side waits for its next sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Wake {
+    /// Spin on the subscriber.
+    Busy,
+    /// Sleep on a WaitSet attached to the paired listener.
+    Event,
+}
+
+impl Wake {
+    fn name(self) -> &'static str {
+        match self {
+            Wake::Busy => "busy",
+            Wake::Event => "event",
+        }
+    }
+}
+
+fn service_name(name: &str) -> BenchResult<ServiceName> {
+    Ok(ServiceName::new(name)?)
+}
+
+/// The pub/sub service `name` with `limits`, created when `create` (else opened).
+fn pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Svc>,
+    name: &str,
+    limits: ServiceLimits,
+    create: bool,
+) -> BenchResult<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>> {
+    let builder = node
+        .service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
+        .max_nodes(limits.max_nodes)
+        .history_size(0)
+        .enable_safe_overflow(false);
+    Ok(if create {
+        builder.open_or_create()?
+    } else {
+        builder.open()?
+    })
+}
+
+/// The event service paired with pub/sub service `name`.
+fn event(
+    node: &Node<Svc>,
+    name: &str,
+    limits: ServiceLimits,
+    create: bool,
+) -> BenchResult<iceoryx2::service::port_factory::event::PortFactory<Svc>> {
+    let builder = node
+        .service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(limits.max_publishers)
+        .max_listeners(limits.max_subscribers)
+        .max_nodes(limits.max_nodes);
+    Ok(if create {
+        builder.open_or_create()?
+    } else {
+        builder.open()?
+    })
+}
+
+/// The four ports of one side: samples of `In` arrive, samples of `Out` leave.
+struct Ports<In: Debug + ZeroCopySend + Copy + 'static, Out: Debug + ZeroCopySend + Copy + 'static>
+{
+    subscriber: Subscriber<Svc, In, ()>,
+    listener: Listener<Svc>,
+    publisher: Publisher<Svc, Out, ()>,
+    notifier: Notifier<Svc>,
+}
+
+impl<In: Debug + ZeroCopySend + Copy + 'static, Out: Debug + ZeroCopySend + Copy + 'static>
+    Ports<In, Out>
+{
+    /// Opens (or, for a server, creates) both services and the ports on them.
+    fn open(
+        node: &Node<Svc>,
+        (in_name, in_limits): (&str, ServiceLimits),
+        (out_name, out_limits): (&str, ServiceLimits),
+        create: bool,
+    ) -> BenchResult<Self> {
+        let sub_service = pubsub::<In>(node, in_name, in_limits, create)?;
+        let pub_service = pubsub::<Out>(node, out_name, out_limits, create)?;
+        let in_event = event(node, in_name, in_limits, create)?;
+        let out_event = event(node, out_name, out_limits, create)?;
+        Ok(Ports {
+            subscriber: sub_service
+                .subscriber_builder()
+                .buffer_size(in_limits.subscriber_buffer)
+                .create()?,
+            listener: in_event.listener_builder().create()?,
+            publisher: pub_service
+                .publisher_builder()
+                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                .create()?,
+            notifier: out_event.notifier_builder().create()?,
+        })
+    }
+
+    /// Publishes one sample and notifies, as the daemon's protocol asks after every send.
+    fn send(&self, value: Out) -> BenchResult<()> {
+        self.publisher.loan_uninit()?.write_payload(value).send()?;
+        self.notifier.notify()?;
+        Ok(())
+    }
+
+    /// Consumes pending notifications.
+    fn drain(&self) -> BenchResult<()> {
+        self.listener.try_wait(|_| {})?;
+        Ok(())
+    }
+}
+
+fn node(name: &str) -> BenchResult<Node<Svc>> {
+    Ok(NodeBuilder::new()
+        .name(&NodeName::new(name)?)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()?)
+}
+
+fn unix_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// CPU placement (env `FOOTSTRIKE_BENCH_PIN`): unset, the scheduler places everything;
+/// `split`: the client on CPU 0, every server (echo thread, daemon) on CPU 1; `same`: all on
+/// CPU 0. On a VM an event wake-up across CPUs costs several times one on the same CPU, and
+/// the scheduler's choice is sticky, so unpinned event-woken figures are bimodal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pin {
+    None,
+    Split,
+    Same,
+}
+
+impl Pin {
+    fn from_env() -> Self {
+        match std::env::var("FOOTSTRIKE_BENCH_PIN").as_deref() {
+            Ok("split") => Pin::Split,
+            Ok("same") => Pin::Same,
+            _ => Pin::None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Pin::None => "unpinned",
+            Pin::Split => "split (client CPU 0, servers CPU 1)",
+            Pin::Same => "same (everything on CPU 0)",
+        }
+    }
+
+    /// The CPU of a server, if pinned.
+    fn server_cpu(self) -> Option<usize> {
+        match self {
+            Pin::None => None,
+            Pin::Split => Some(1),
+            Pin::Same => Some(0),
+        }
+    }
+
+    /// Pins the calling thread to `cpu`.
+    fn pin_self(cpu: Option<usize>) -> BenchResult<()> {
+        use iceoryx2_bb_posix::thread::{ThreadHandle, ThreadProperties};
+        if let Some(cpu) = cpu {
+            ThreadHandle::from_self()
+                .set_affinity(&[cpu])
+                .map_err(|e| format!("cannot pin to CPU {cpu}: {e:?}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// A prefix no other run uses.
+fn unique_prefix(tag: &str) -> String {
+    format!(
+        "footstrike-bench-{}-{}-{tag}",
+        std::process::id(),
+        unix_ns()
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bare echo
+
+/// What the echo does with a touchdown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Answer {
+    /// Copy source and sequence into an otherwise empty result.
+    Echo,
+    /// Evaluate the model through [`impact_result`], as the daemon does.
+    Model,
+}
+
+/// [`EchoServer`] state: answering.
+const RUN: u8 = 0;
+/// [`EchoServer`] state: a busy server sleeps instead of spinning while others are measured.
+const PAUSE: u8 = 1;
+/// [`EchoServer`] state: the thread ends.
+const STOP: u8 = 2;
+
+/// An echo server on its own thread.
+struct EchoServer {
+    state: Arc<AtomicU8>,
+    thread: Option<JoinHandle<Result<u64, String>>>,
+}
+
+impl EchoServer {
+    fn start(prefix: &str, wake: Wake, answer: Answer) -> BenchResult<Self> {
+        let names = ServiceNames::new(prefix);
+        let state = Arc::new(AtomicU8::new(RUN));
+        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
+        let thread_state = state.clone();
+        let cpu = Pin::from_env().server_cpu();
+        let thread = std::thread::spawn(move || {
+            let run = || -> BenchResult<u64> {
+                Pin::pin_self(cpu)?;
+                let node = node("bench-echo")?;
+                let ports = Ports::<TouchdownState, ImpactResult>::open(
+                    &node,
+                    (&names.touchdown, ServiceLimits::TOUCHDOWN),
+                    (&names.impact, ServiceLimits::IMPACT),
+                    true,
+                )?;
+                let _ = ready_tx.send(Ok(()));
+                echo_loop(&ports, wake, answer, &thread_state)
+            };
+            run().map_err(|e| {
+                let msg = e.to_string();
+                let _ = ready_tx.send(Err(msg.clone()));
+                msg
+            })
+        });
+        match ready_rx.recv_timeout(ANSWER_TIMEOUT) {
+            Ok(Ok(())) => Ok(EchoServer {
+                state,
+                thread: Some(thread),
+            }),
+            Ok(Err(e)) => Err(format!("echo server failed to start: {e}").into()),
+            Err(_) => Err("echo server did not start".into()),
+        }
+    }
+
+    fn pause(&self) {
+        self.state.store(PAUSE, Ordering::Relaxed);
+    }
+
+    fn resume(&self) {
+        self.state.store(RUN, Ordering::Relaxed);
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
+    }
+
+    /// Stops the server; the number of touchdowns it answered.
+    fn stop(mut self) -> BenchResult<u64> {
+        self.state.store(STOP, Ordering::Relaxed);
+        let thread = self.thread.take().ok_or("echo already stopped")?;
+        Ok(thread
+            .join()
+            .map_err(|_| "echo thread panicked")?
+            .map_err(|e| format!("echo server: {e}"))?)
+    }
+}
+
+impl Drop for EchoServer {
+    fn drop(&mut self) {
+        self.state.store(STOP, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn echo_loop(
+    ports: &Ports<TouchdownState, ImpactResult>,
+    wake: Wake,
+    answer: Answer,
+    state: &AtomicU8,
+) -> BenchResult<u64> {
+    let body = Body::table_1();
+    let drain_every = echo_drain_every();
+    let mut answered = 0u64;
+    let reply = |s: &TouchdownState| -> BenchResult<()> {
+        let result = if s.body_id == PING_BODY_ID {
+            ImpactResult {
+                status: StatusCode::Pong as u32,
+                source: s.source,
+                sequence: s.sequence,
+                ..ImpactResult::default()
+            }
+        } else {
+            match answer {
+                Answer::Echo => ImpactResult {
+                    source: s.source,
+                    sequence: s.sequence,
+                    capture_time_ns: s.capture_time_ns,
+                    compute_time_ns: unix_ns(),
+                    body_id: s.body_id,
+                    ..ImpactResult::default()
+                },
+                Answer::Model => impact_result(s, Some(&body), unix_ns()),
+            }
+        };
+        ports.send(result)
+    };
+    match wake {
+        Wake::Busy => loop {
+            match state.load(Ordering::Relaxed) {
+                RUN => {}
+                PAUSE => {
+                    std::thread::park_timeout(Duration::from_millis(20));
+                    continue;
+                }
+                _ => break,
+            }
+            match ports.subscriber.receive()? {
+                Some(sample) => {
+                    reply(&sample)?;
+                    answered += 1;
+                    if answered % drain_every == 0 {
+                        ports.drain()?;
+                    }
+                }
+                None => std::hint::spin_loop(),
+            }
+        },
+        Wake::Event => {
+            let waitset = WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<Svc>()?;
+            let _guard = waitset.attach_notification(&ports.listener)?;
+            let _tick = waitset.attach_interval(Duration::from_millis(50))?;
+            while state.load(Ordering::Relaxed) != STOP {
+                waitset.wait_and_process_once(|_| CallbackProgression::Continue)?;
+                ports.drain()?;
+                while let Some(sample) = ports.subscriber.receive()? {
+                    reply(&sample)?;
+                    answered += 1;
+                }
+            }
+        }
+    }
+    Ok(answered)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The client (the same code against every server)
+
+struct Client {
+    _node: Node<Svc>,
+    ports: Ports<ImpactResult, TouchdownState>,
+    source: SourceId,
+    next_sequence: Cell<u64>,
+    received: Cell<u64>,
+    template: TouchdownState,
+}
+
+impl Client {
+    /// Opens the server's services under `prefix` (retrying until they exist) and waits for
+    /// the answer to a readiness probe.
+    fn connect(prefix: &str) -> BenchResult<Self> {
+        let names = ServiceNames::new(prefix);
+        let node = node("bench-client")?;
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let ports = loop {
+            match Ports::<ImpactResult, TouchdownState>::open(
+                &node,
+                (&names.impact, ServiceLimits::IMPACT),
+                (&names.touchdown, ServiceLimits::TOUCHDOWN),
+                false,
+            ) {
+                Ok(p) => break p,
+                Err(e) if Instant::now() > deadline => {
+                    return Err(format!("services under {prefix} did not appear: {e}").into());
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        let source = SourceId::new(7, 1, Foot::Left);
+        let template = TouchdownState::new(
+            source,
+            0,
+            0.2,
+            [0.0, 0.0, 0.1, 0.2, 0.3],
+            [3.0, -1.0, 0.0, 0.0, 0.0],
+        );
+        let client = Client {
+            _node: node,
+            ports,
+            source,
+            next_sequence: Cell::new(1),
+            received: Cell::new(0),
+            template,
+        };
+        client.handshake(deadline)?;
+        Ok(client)
+    }
+
+    /// Probes until a `Pong` comes back: until then the server's subscriber may not be connected.
+    fn handshake(&self, deadline: Instant) -> BenchResult<()> {
+        loop {
+            let probe = TouchdownState {
+                body_id: PING_BODY_ID,
+                sequence: 0,
+                ..self.template
+            };
+            self.ports.send(probe)?;
+            let retry = Instant::now() + Duration::from_millis(50);
+            while Instant::now() < retry {
+                if let Some(r) = self.ports.subscriber.receive()? {
+                    if r.status == StatusCode::Pong as u32 && r.source == self.source {
+                        // Answers to earlier probes may still come: `next_result` skips them.
+                        self.ports.drain()?;
+                        return Ok(());
+                    }
+                } else {
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+            }
+            if Instant::now() > deadline {
+                return Err("no Pong from the server".into());
+            }
+        }
+    }
+
+    /// Publishes the next touchdown; its sequence number.
+    fn send(&self) -> BenchResult<u64> {
+        let sequence = self.next_sequence.get();
+        self.next_sequence.set(sequence + 1);
+        self.ports.send(TouchdownState {
+            sequence,
+            capture_time_ns: 0,
+            ..self.template
+        })?;
+        Ok(sequence)
+    }
+
+    /// The next result, skipping late answers to readiness probes.
+    fn next_result(&self) -> BenchResult<Option<ImpactResult>> {
+        loop {
+            match self.ports.subscriber.receive()? {
+                Some(r) if r.status == StatusCode::Pong as u32 => continue,
+                Some(r) => return Ok(Some(*r)),
+                None => return Ok(None),
+            }
+        }
+    }
+
+    /// Checks that `r` answers touchdown `sequence` of this client and was evaluated.
+    fn check(&self, r: &ImpactResult, sequence: u64) -> BenchResult<()> {
+        if r.source != self.source || r.sequence != sequence {
+            return Err(format!(
+                "expected the result of {}#{sequence}, got {}#{}",
+                self.source, r.source, r.sequence
+            )
+            .into());
+        }
+        if !r.is_ok() {
+            return Err(format!("touchdown {sequence} rejected with status {}", r.status).into());
+        }
+        self.received.set(self.received.get() + 1);
+        Ok(())
+    }
+
+    /// Spins until the result of `sequence` arrives.
+    fn wait_busy(&self, sequence: u64) -> BenchResult<ImpactResult> {
+        let mut spins = 0u32;
+        let mut started: Option<Instant> = None;
+        loop {
+            if let Some(r) = self.next_result()? {
+                self.check(&r, sequence)?;
+                return Ok(r);
+            }
+            std::hint::spin_loop();
+            spins = spins.wrapping_add(1);
+            if spins % 4096 == 0 {
+                let t = *started.get_or_insert_with(Instant::now);
+                if t.elapsed() > ANSWER_TIMEOUT {
+                    return Err(format!("no result for touchdown {sequence}").into());
+                }
+            }
+        }
+    }
+
+    /// Sleeps on `waitset` (attached to this client's listener) until the result of
+    /// `sequence` arrives.
+    fn wait_event(&self, waitset: &WaitSet<Svc>, sequence: u64) -> BenchResult<ImpactResult> {
+        let deadline = Instant::now() + ANSWER_TIMEOUT;
+        loop {
+            if let Some(r) = self.next_result()? {
+                self.check(&r, sequence)?;
+                return Ok(r);
+            }
+            waitset.wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                ANSWER_TIMEOUT,
+            )?;
+            self.ports.drain()?;
+            if Instant::now() > deadline {
+                return Err(format!("no result for touchdown {sequence}").into());
+            }
+        }
+    }
+
+    /// Round-trip latencies in ns, `settings.samples` of them after `settings.warmup`.
+    fn latency(&self, wake: Wake, settings: &Settings) -> BenchResult<Vec<u64>> {
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Svc>()?;
+        let _guard = waitset.attach_notification(&self.ports.listener)?;
+        self.ports.drain()?;
+        let mut out = Vec::with_capacity(settings.samples);
+        for i in 0..settings.warmup + settings.samples {
+            let t0 = Instant::now();
+            let sequence = self.send()?;
+            match wake {
+                Wake::Busy => self.wait_busy(sequence)?,
+                Wake::Event => self.wait_event(&waitset, sequence)?,
+            };
+            let dt = t0.elapsed();
+            if i >= settings.warmup {
+                out.push(dt.as_nanos() as u64);
+            }
+            if wake == Wake::Busy && self.received.get() % DRAIN_EVERY == 0 {
+                self.ports.drain()?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Pipelined throughput: at most `window` touchdowns in flight; messages per second.
+    fn throughput(&self, settings: &Settings) -> BenchResult<f64> {
+        let n = settings.throughput_msgs;
+        let first = self.next_sequence.get();
+        let (mut sent, mut received) = (0u64, 0u64);
+        let mut idle_polls = 0u32;
+        let mut stalled_since: Option<Instant> = None;
+        let t0 = Instant::now();
+        while received < n {
+            while sent < n && sent - received < settings.window {
+                self.send()?;
+                sent += 1;
+            }
+            let mut got = false;
+            while let Some(r) = self.next_result()? {
+                self.check(&r, first + received)?;
+                received += 1;
+                got = true;
+                if received % DRAIN_EVERY == 0 {
+                    self.ports.drain()?;
+                }
+            }
+            if got {
+                idle_polls = 0;
+                stalled_since = None;
+            } else {
+                std::hint::spin_loop();
+                idle_polls = idle_polls.wrapping_add(1);
+                if idle_polls % 4096 == 0 {
+                    let t = *stalled_since.get_or_insert_with(Instant::now);
+                    if t.elapsed() > ANSWER_TIMEOUT {
+                        return Err(format!("throughput stalled at {received}/{n}").into());
+                    }
+                }
+            }
+        }
+        Ok(n as f64 / t0.elapsed().as_secs_f64())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The daemon as a child process
+
+struct Daemon {
+    child: Child,
+    log: std::path::PathBuf,
+}
+
+impl Daemon {
+    /// Starts `footstrike serve --prefix <prefix> <extra>`; its log goes to a temporary file.
+    fn start(prefix: &str, extra: &[&str]) -> BenchResult<Self> {
+        let log = std::env::temp_dir().join(format!("{prefix}.log"));
+        let file = std::fs::File::create(&log)?;
+        let exe = env!("CARGO_BIN_EXE_footstrike");
+        let mut command = match Pin::from_env().server_cpu() {
+            Some(cpu) => {
+                let mut c = Command::new("taskset");
+                c.arg("-c").arg(cpu.to_string()).arg(exe);
+                c
+            }
+            None => Command::new(exe),
+        };
+        let child = command
+            .arg("serve")
+            .arg("--prefix")
+            .arg(prefix)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(file.try_clone()?)
+            .stderr(file)
+            .spawn()?;
+        Ok(Daemon { child, log })
+    }
+
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// CPU time used so far (all threads) in ns, and voluntary context switches (wake-ups).
+    fn cpu(&self) -> BenchResult<(u64, u64)> {
+        let mut ns = 0u64;
+        let mut switches = 0u64;
+        for task in std::fs::read_dir(format!("/proc/{}/task", self.pid()))? {
+            let dir = task?.path();
+            let sched = std::fs::read_to_string(dir.join("schedstat"))?;
+            ns += sched
+                .split_whitespace()
+                .next()
+                .ok_or("empty schedstat")?
+                .parse::<u64>()?;
+            let status = std::fs::read_to_string(dir.join("status"))?;
+            for line in status.lines() {
+                if let Some(v) = line.strip_prefix("voluntary_ctxt_switches:") {
+                    switches += v.trim().parse::<u64>()?;
+                }
+            }
+        }
+        Ok((ns, switches))
+    }
+
+    /// SIGTERM, then waits for the exit (SIGKILL after 5 s).
+    fn stop(mut self) -> BenchResult<String> {
+        Command::new("kill")
+            .arg("-TERM")
+            .arg(self.pid().to_string())
+            .status()?;
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            if let Some(status) = self.child.try_wait()? {
+                return Ok(format!("{status}"));
+            }
+            if Instant::now() > deadline {
+                self.child.kill()?;
+                self.child.wait()?;
+                return Err(format!(
+                    "daemon ignored SIGTERM for 5 s (log: {})",
+                    self.log.display()
+                )
+                .into());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Statistics and report
+
+#[derive(Debug, Clone, Copy)]
+struct Latency {
+    p50: f64,
+    p99: f64,
+    p999: f64,
+    mean: f64,
+    max: f64,
+}
+
+impl Latency {
+    fn of(mut ns: Vec<u64>) -> Self {
+        ns.sort_unstable();
+        let n = ns.len();
+        let q = |p: f64| {
+            let i = ((p * n as f64).ceil() as usize).clamp(1, n) - 1;
+            ns[i] as f64 / 1e3
+        };
+        Latency {
+            p50: q(0.50),
+            p99: q(0.99),
+            p999: q(0.999),
+            mean: ns.iter().sum::<u64>() as f64 / n as f64 / 1e3,
+            max: ns[n - 1] as f64 / 1e3,
+        }
+    }
+}
+
+enum Row {
+    Latency {
+        group: String,
+        server: String,
+        lat: Latency,
+        /// (pooled p50 of the group's first row, paired ratio over rounds)
+        base: Option<(f64, f64)>,
+    },
+    Throughput {
+        server: String,
+        rate: f64,
+        /// (pooled rate of the group's first row, paired ratio over rounds)
+        base: Option<(f64, f64)>,
+    },
+}
+
+fn print_rows(rows: &[Row]) {
+    println!(
+        "{:<22} {:<40} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8}",
+        "measurement",
+        "server",
+        "p50 us",
+        "p99 us",
+        "p99.9 us",
+        "mean us",
+        "max us",
+        "ratio",
+        "paired"
+    );
+    for row in rows {
+        match row {
+            Row::Latency {
+                group,
+                server,
+                lat,
+                base,
+            } => println!(
+                "{:<22} {:<40} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1} {:>8} {:>8}",
+                group,
+                server,
+                lat.p50,
+                lat.p99,
+                lat.p999,
+                lat.mean,
+                lat.max,
+                base.map_or("-".into(), |b| format!("{:.2}x", lat.p50 / b.0)),
+                base.map_or("-".into(), |b| format!("{:.2}x", b.1)),
+            ),
+            Row::Throughput { server, rate, base } => println!(
+                "{:<22} {:<40} {:>9.3} {:>39} {:>8} {:>8}",
+                "pipelined [M msg/s]",
+                server,
+                rate / 1e6,
+                "",
+                base.map_or("-".into(), |b| format!("{:.2}x", rate / b.0)),
+                base.map_or("-".into(), |b| format!("{:.2}x", b.1)),
+            ),
+        }
+    }
+}
+
+/// In-process cost of `impact_result` for the bench's touchdown: mean ns per call.
+fn model_cost(settings: &Settings) -> f64 {
+    let body = Body::table_1();
+    let state = TouchdownState::new(
+        SourceId::new(7, 1, Foot::Left),
+        1,
+        0.2,
+        [0.0, 0.0, 0.1, 0.2, 0.3],
+        [3.0, -1.0, 0.0, 0.0, 0.0],
+    );
+    let mut sink = 0.0;
+    let t0 = Instant::now();
+    for i in 0..settings.model_calls {
+        let mut s = state;
+        s.sequence = i as u64;
+        // An opaque copy: the compiler may not hoist the evaluation out of the loop.
+        let s = std::hint::black_box(s);
+        sink += std::hint::black_box(impact_result(&s, Some(&body), 0)).cmske;
+    }
+    let dt = t0.elapsed();
+    std::hint::black_box(sink);
+    dt.as_nanos() as f64 / settings.model_calls as f64
+}
+
+/// Spin of the daemon's "spin" variant, microseconds (env `FOOTSTRIKE_BENCH_SPIN_US`).
+fn spin_us() -> u64 {
+    std::env::var("FOOTSTRIKE_BENCH_SPIN_US")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(50)
+}
+
+/// What answers a target's client.
+enum Server {
+    Echo(EchoServer),
+    Daemon(Daemon),
+}
+
+/// One server with a connected client.
+struct Target {
+    label: String,
+    server: Server,
+    client: Client,
+}
+
+impl Target {
+    fn echo(wake: Wake, answer: Answer) -> BenchResult<Self> {
+        let prefix = unique_prefix("echo");
+        let server = EchoServer::start(&prefix, wake, answer)?;
+        let client = Client::connect(&prefix)?;
+        server.pause();
+        let label = match answer {
+            Answer::Echo => format!("echo ({})", wake.name()),
+            Answer::Model => format!("echo+model ({})", wake.name()),
+        };
+        Ok(Target {
+            label,
+            server: Server::Echo(server),
+            client,
+        })
+    }
+
+    fn daemon(spin_us: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!("daemon-spin{spin_us}"));
+        let daemon = Daemon::start(&prefix, &["--spin-us", &spin_us.to_string()])?;
+        let client = Client::connect(&prefix)
+            .map_err(|e| format!("{e} (daemon log: {})", daemon.log.display()))?;
+        let label = if spin_us == 0 {
+            "daemon (no spin)".into()
+        } else {
+            format!("daemon (spin {spin_us} us)")
+        };
+        Ok(Target {
+            label,
+            server: Server::Daemon(daemon),
+            client,
+        })
+    }
+
+    /// Runs `f` with the server answering (a paused busy echo spins again).
+    fn with<T>(&self, f: impl FnOnce(&Client) -> BenchResult<T>) -> BenchResult<T> {
+        if let Server::Echo(e) = &self.server {
+            e.resume();
+        }
+        let out = f(&self.client);
+        if let Server::Echo(e) = &self.server {
+            e.pause();
+        }
+        out
+    }
+
+    /// Disconnects and stops the server: a summary line.
+    fn finish(self) -> BenchResult<String> {
+        let Target {
+            label,
+            server,
+            client,
+        } = self;
+        let checked = client.received.get();
+        drop(client);
+        Ok(match server {
+            Server::Echo(e) => {
+                format!("{label}: {checked} results checked, {} answered", e.stop()?)
+            }
+            Server::Daemon(d) => {
+                let log = d.log.clone();
+                format!(
+                    "{label}: {checked} results checked; stopped on SIGTERM: {}; log {}",
+                    d.stop()?,
+                    log.display()
+                )
+            }
+        })
+    }
+}
+
+/// Something whose round trips can be measured.
+trait Measured {
+    fn label(&self) -> String;
+    /// Round-trip latencies (ns) with the client waiting in `wake` mode.
+    fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>>;
+    /// Pipelined messages per second.
+    fn throughput(&self, block: &Settings) -> BenchResult<f64>;
+}
+
+impl Measured for Target {
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+    fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>> {
+        self.with(|c| c.latency(wake, block))
+    }
+    fn throughput(&self, block: &Settings) -> BenchResult<f64> {
+        self.with(|c| c.throughput(block))
+    }
+}
+
+/// A daemon of its own measured through the client library (`footstrike-client`):
+/// `Client::evaluate` for latency (it sleeps on the result event), `submit` / `try_recv` with
+/// a bounded window for throughput.
+struct LibTarget {
+    label: String,
+    daemon: Daemon,
+    client: std::cell::RefCell<footstrike_client::Client>,
+}
+
+impl LibTarget {
+    fn start(spin_us: u64, window: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!("lib-spin{spin_us}"));
+        let daemon = Daemon::start(&prefix, &["--spin-us", &spin_us.to_string()])?;
+        let client = footstrike_client::Client::builder(&prefix)
+            .source(SourceId::new(8, 1, Foot::Right))
+            .max_in_flight(window as usize)
+            .ready_timeout(Duration::from_secs(20))
+            .connect()
+            .map_err(|e| format!("{e} (daemon log: {})", daemon.log.display()))?;
+        let label = if spin_us == 0 {
+            "footstrike-client, daemon (no spin)".into()
+        } else {
+            format!("footstrike-client, daemon (spin {spin_us} us)")
+        };
+        Ok(LibTarget {
+            label,
+            daemon,
+            client: std::cell::RefCell::new(client),
+        })
+    }
+
+    fn touchdown() -> TouchdownState {
+        TouchdownState::new(
+            SourceId::default(),
+            0,
+            0.2,
+            [0.0, 0.0, 0.1, 0.2, 0.3],
+            [3.0, -1.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    fn finish(self) -> BenchResult<String> {
+        let stats = self.client.borrow().stats();
+        drop(self.client);
+        let log = self.daemon.log.clone();
+        Ok(format!(
+            "{}: {} results, {} lost, {} late; stopped on SIGTERM: {}; log {}",
+            self.label,
+            stats.results,
+            stats.lost,
+            stats.late,
+            self.daemon.stop()?,
+            log.display()
+        ))
+    }
+}
+
+impl Measured for LibTarget {
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+
+    fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>> {
+        if wake != Wake::Event {
+            return Err("the client library only waits on events".into());
+        }
+        let mut client = self.client.borrow_mut();
+        let mut out = Vec::with_capacity(block.samples);
+        for i in 0..block.warmup + block.samples {
+            let t0 = Instant::now();
+            let r = client.evaluate(Self::touchdown(), ANSWER_TIMEOUT)?;
+            let dt = t0.elapsed();
+            if !r.is_ok() {
+                return Err(format!("rejected with status {}", r.status).into());
+            }
+            if i >= block.warmup {
+                out.push(dt.as_nanos() as u64);
+            }
+        }
+        Ok(out)
+    }
+
+    fn throughput(&self, block: &Settings) -> BenchResult<f64> {
+        use footstrike_client::Reply;
+        let mut client = self.client.borrow_mut();
+        let n = block.throughput_msgs;
+        let (mut sent, mut received) = (0u64, 0u64);
+        let mut stalled_since: Option<Instant> = None;
+        let t0 = Instant::now();
+        while received < n {
+            while sent < n && (client.in_flight() as u64) < block.window {
+                client.submit(Self::touchdown())?;
+                sent += 1;
+            }
+            match client.try_recv()? {
+                Some(Reply::Result(r)) if r.is_ok() => {
+                    received += 1;
+                    stalled_since = None;
+                }
+                Some(other) => return Err(format!("unexpected reply {other:?}").into()),
+                None => {
+                    std::hint::spin_loop();
+                    let t = *stalled_since.get_or_insert_with(Instant::now);
+                    if t.elapsed() > ANSWER_TIMEOUT {
+                        return Err(format!("throughput stalled at {received}/{n}").into());
+                    }
+                }
+            }
+        }
+        Ok(n as f64 / t0.elapsed().as_secs_f64())
+    }
+}
+
+/// Latency of each target with the client in `wake` mode, interleaved over `rounds` blocks
+/// so that a change of the machine's load hits all targets alike.
+///
+/// Returns the pooled statistics of each target and, per target, the p50 of each round.
+fn interleaved_latency(
+    targets: &[&dyn Measured],
+    wake: Wake,
+    settings: &Settings,
+) -> BenchResult<(Vec<Latency>, Vec<Vec<f64>>)> {
+    let rounds = settings.rounds;
+    let block = Settings {
+        warmup: settings.warmup / rounds,
+        samples: settings.samples / rounds,
+        ..*settings
+    };
+    let mut pooled = vec![Vec::with_capacity(settings.samples); targets.len()];
+    let mut per_round = vec![Vec::with_capacity(rounds); targets.len()];
+    for _ in 0..rounds {
+        for ((t, out), p50s) in targets
+            .iter()
+            .zip(pooled.iter_mut())
+            .zip(per_round.iter_mut())
+        {
+            let block_ns = t.latency(wake, &block)?;
+            p50s.push(Latency::of(block_ns.clone()).p50);
+            out.extend(block_ns);
+        }
+    }
+    Ok((pooled.into_iter().map(Latency::of).collect(), per_round))
+}
+
+/// Median over rounds of `a[r] / b[r]`: a paired ratio, robust to the machine's state
+/// changing between rounds.
+fn paired_ratio(a: &[f64], b: &[f64]) -> f64 {
+    let mut r: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    r.sort_by(f64::total_cmp);
+    let n = r.len();
+    if n % 2 == 1 {
+        r[n / 2]
+    } else {
+        (r[n / 2 - 1] + r[n / 2]) / 2.0
+    }
+}
+
+/// Pipelined throughput of each target (total messages over total time), interleaved.
+/// Also returns, per target, the rate of each round.
+fn interleaved_throughput(
+    targets: &[&dyn Measured],
+    settings: &Settings,
+) -> BenchResult<(Vec<f64>, Vec<Vec<f64>>)> {
+    let rounds = settings.rounds;
+    let block = Settings {
+        throughput_msgs: settings.throughput_msgs / rounds as u64,
+        ..*settings
+    };
+    let mut seconds = vec![0.0; targets.len()];
+    let mut per_round = vec![Vec::with_capacity(rounds); targets.len()];
+    for _ in 0..rounds {
+        for ((t, secs), rates) in targets
+            .iter()
+            .zip(seconds.iter_mut())
+            .zip(per_round.iter_mut())
+        {
+            let rate = t.throughput(&block)?;
+            *secs += block.throughput_msgs as f64 / rate;
+            rates.push(rate);
+        }
+    }
+    let total = (block.throughput_msgs * rounds as u64) as f64;
+    Ok((seconds.into_iter().map(|s| total / s).collect(), per_round))
+}
+
+/// `--against PREFIX`: only the client's measurements against a server that is already
+/// running (for profiling a daemon started by hand, e.g. under `strace -c` or callgrind).
+fn against(prefix: &str, settings: &Settings) -> BenchResult<()> {
+    let client = Client::connect(prefix)?;
+    let mut rows = Vec::new();
+    for wake in [Wake::Busy, Wake::Event] {
+        rows.push(Row::Latency {
+            group: format!("{} round trip", wake.name()),
+            server: prefix.to_string(),
+            lat: Latency::of(client.latency(wake, settings)?),
+            base: None,
+        });
+    }
+    rows.push(Row::Throughput {
+        server: prefix.to_string(),
+        rate: client.throughput(settings)?,
+        base: None,
+    });
+    print_rows(&rows);
+    println!("{} results checked", client.received.get());
+    Ok(())
+}
+
+fn main() -> BenchResult<()> {
+    let settings = Settings::from_env();
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--against") {
+        let prefix = args.get(i + 1).ok_or("--against needs a service prefix")?;
+        return against(prefix, &settings);
+    }
+    let spin = spin_us();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "footstrike daemon round trip vs bare iceoryx2 echo: TouchdownState {} B in, ImpactResult {} B out",
+        size_of::<TouchdownState>(),
+        size_of::<ImpactResult>()
+    );
+    println!(
+        "mode: {}; per row {} rounds of (warm-up {} + {} round trips), interleaved; throughput {} msgs, window {}",
+        if settings.quick { "quick" } else { "full" },
+        settings.rounds,
+        settings.warmup / settings.rounds,
+        settings.samples / settings.rounds,
+        settings.throughput_msgs,
+        settings.window,
+    );
+    let pin = Pin::from_env();
+    println!(
+        "cpus {}; placement {}; loadavg at start {}",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        pin.name(),
+        load.trim()
+    );
+    if pin != Pin::None {
+        Pin::pin_self(Some(0))?;
+    }
+    let model_ns = model_cost(&settings);
+    println!(
+        "impact_result in-process: {:.0} ns per call (mean of {})",
+        model_ns, settings.model_calls
+    );
+
+    let echo_busy = Target::echo(Wake::Busy, Answer::Echo)?;
+    let model_busy = Target::echo(Wake::Busy, Answer::Model)?;
+    let echo_event = Target::echo(Wake::Event, Answer::Echo)?;
+    let model_event = Target::echo(Wake::Event, Answer::Model)?;
+    let daemon = Target::daemon(0)?;
+    let daemon_spin = Target::daemon(spin)?;
+    let lib = LibTarget::start(0, settings.window)?;
+    let lib_spin = LibTarget::start(spin, settings.window)?;
+    let mut daemons: Vec<(String, &Daemon)> = Vec::new();
+    for d in [&daemon, &daemon_spin] {
+        if let Server::Daemon(p) = &d.server {
+            daemons.push((d.label.clone(), p));
+        }
+    }
+    for l in [&lib, &lib_spin] {
+        daemons.push((l.label.clone(), &l.daemon));
+    }
+    for (label, d) in &daemons {
+        println!("{label}: pid {}", d.pid());
+    }
+    println!();
+
+    let mut rows = Vec::new();
+    // (what, paired ratio, pooled ratio, target, higher is better)
+    let mut checks: Vec<(String, f64, f64, f64, bool)> = Vec::new();
+    for (wake, echo, model) in [
+        (Wake::Busy, &echo_busy, &model_busy),
+        (Wake::Event, &echo_event, &model_event),
+    ] {
+        let group = format!("{} round trip", wake.name());
+        let mut targets: Vec<&dyn Measured> = vec![echo, model, &daemon, &daemon_spin];
+        if wake == Wake::Event {
+            targets.push(&lib);
+            targets.push(&lib_spin);
+        }
+        let (lat, rounds) = interleaved_latency(&targets, wake, &settings)?;
+        for (i, (t, l)) in targets.iter().zip(&lat).enumerate() {
+            rows.push(Row::Latency {
+                group: group.clone(),
+                server: t.label(),
+                lat: *l,
+                base: (i > 0).then(|| (lat[0].p50, paired_ratio(&rounds[i], &rounds[0]))),
+            });
+        }
+        // The daemon's counterpart of a busy echo is the spinning daemon; of an event-woken
+        // echo, the daemon that sleeps at once.
+        let (matched, name) = match wake {
+            Wake::Busy => (3, &daemon_spin.label),
+            Wake::Event => (2, &daemon.label),
+        };
+        checks.push((
+            format!("{} p50: {name} / {}", group, targets[0].label()),
+            paired_ratio(&rounds[matched], &rounds[0]),
+            lat[matched].p50 / lat[0].p50,
+            1.3,
+            false,
+        ));
+    }
+    // Throughput: the event-woken echo against the daemons that sleep at once, the busy echo
+    // against the spinning ones; all eight interleaved.
+    let targets: [&dyn Measured; 8] = [
+        &echo_event,
+        &model_event,
+        &daemon,
+        &lib,
+        &echo_busy,
+        &model_busy,
+        &daemon_spin,
+        &lib_spin,
+    ];
+    let (rates, rounds) = interleaved_throughput(&targets, &settings)?;
+    for (i, (t, r)) in targets.iter().zip(&rates).enumerate() {
+        let base = if i < 4 { 0 } else { 4 };
+        rows.push(Row::Throughput {
+            server: t.label(),
+            rate: *r,
+            base: (i != base).then(|| (rates[base], paired_ratio(&rounds[i], &rounds[base]))),
+        });
+    }
+    for (d, e) in [(2, 0), (6, 4)] {
+        checks.push((
+            format!("pipelined: {} / {}", targets[d].label(), targets[e].label()),
+            paired_ratio(&rounds[d], &rounds[e]),
+            rates[d] / rates[e],
+            0.8,
+            true,
+        ));
+    }
+    print_rows(&rows);
+    println!(
+        "ratio: p50 (throughput: rate) over the first row of its group (pipelined: echo (event) for \
+         the first four, echo (busy) for the last four); echo servers wait like the client in latency rows"
+    );
+    println!();
+
+    // Idle CPU of the daemons, after the load, with their clients still connected.
+    let before = daemons
+        .iter()
+        .map(|(_, d)| d.cpu())
+        .collect::<BenchResult<Vec<_>>>()?;
+    let t0 = Instant::now();
+    std::thread::sleep(settings.idle);
+    let wall = t0.elapsed();
+    for ((label, d), (cpu0, sw0)) in daemons.iter().zip(before) {
+        let (cpu1, sw1) = d.cpu()?;
+        let percent = 100.0 * (cpu1 - cpu0) as f64 / wall.as_nanos() as f64;
+        println!(
+            "idle CPU {:<40} {:>7.4} % of one core over {:.1} s ({} us CPU, {:.1} wake-ups/s){}",
+            label,
+            percent,
+            wall.as_secs_f64(),
+            (cpu1 - cpu0) / 1000,
+            (sw1 - sw0) as f64 / wall.as_secs_f64(),
+            if percent < 1.0 {
+                ""
+            } else {
+                "  ABOVE THE 1 % TARGET"
+            }
+        );
+        checks.push((
+            format!("idle CPU % of {label}"),
+            percent,
+            percent,
+            1.0,
+            false,
+        ));
+    }
+    println!();
+    println!(
+        "targets (same-run ratios: paired = median over rounds of the per-round ratio; pooled):"
+    );
+    for (what, value, pooled, target, higher_is_better) in &checks {
+        let ok = if *higher_is_better {
+            value >= target
+        } else {
+            value <= target
+        };
+        println!(
+            "  {:<66} {:>8.3} {:>8.3}  (target {} {})  {}",
+            what,
+            value,
+            pooled,
+            if *higher_is_better { ">=" } else { "<=" },
+            target,
+            if ok { "met" } else { "MISSED" }
+        );
+    }
+    println!(
+        "loadavg at end {}",
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
+    for t in [
+        echo_busy,
+        model_busy,
+        echo_event,
+        model_event,
+        daemon,
+        daemon_spin,
+    ] {
+        println!("{}", t.finish()?);
+    }
+    for l in [lib, lib_spin] {
+        println!("{}", l.finish()?);
+    }
+    Ok(())
+}
