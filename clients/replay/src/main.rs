@@ -1,0 +1,191 @@
+//! `footstrike-replay`: replays recorded gaits through the running footstrike daemon.
+//!
+//! ```text
+//! footstrike-replay TRIAL.toml [--prefix P] [--speed 1|0] [--json]   replay a trial
+//! footstrike-replay RECORDING.jsonl|RECORDING.bin [...]              replay a recording
+//! footstrike-replay record TRIAL.toml -o OUT.bin                     record a trial's states
+//! footstrike-replay body TRIAL.toml [--id N]                         the subject's body set
+//! ```
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Args, Parser, Subcommand};
+use footstrike_msgs::service::DEFAULT_PREFIX;
+use footstrike_replay::manifest::Ids;
+use footstrike_replay::plan::{Item, from_recording, from_trial, to_recording};
+use footstrike_replay::recording::{read_recording, write_binary};
+use footstrike_replay::replay::{Options, Outcome, replay};
+use footstrike_replay::report::{json_line, table};
+use footstrike_replay::scaling::{body_table, scaled_body};
+use footstrike_replay::trial::Trial;
+
+/// Replays recorded gaits (a trial manifest, or a touchdown-state recording) through the
+/// running footstrike daemon and prints what it answers for each touchdown.
+#[derive(Parser)]
+#[command(name = "footstrike-replay", version, about, long_about = None)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    replay: ReplayArgs,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a trial's touchdown states as a binary recording (no daemon needed).
+    Record {
+        /// Trial manifest (TOML).
+        trial: PathBuf,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Print the body parameters scaled to the trial's subject as a `[body.<id>]` table for
+    /// the daemon's configuration (no daemon needed).
+    Body {
+        /// Trial manifest (TOML).
+        trial: PathBuf,
+        /// Id of the set [default: the manifest's ids.body_id, else 1].
+        #[arg(long)]
+        id: Option<u32>,
+    },
+}
+
+#[derive(Args)]
+struct ReplayArgs {
+    /// Trial manifest (.toml), JSON-lines recording (footstrike eval input format) or binary
+    /// recording (written by `footstrike-replay record`).
+    #[arg(required = true)]
+    input: Option<PathBuf>,
+    /// Service prefix of the daemon, as given to `footstrike serve --prefix`.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    prefix: String,
+    /// Timing: 1 real time (the recorded intervals), 2 twice as fast, 0 as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// One JSON line per touchdown instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Seconds to wait for the daemon's readiness answer.
+    #[arg(long, default_value_t = 5.0)]
+    ready_timeout: f64,
+    /// Seconds to wait for the last results after the last touchdown.
+    #[arg(long, default_value_t = 5.0)]
+    result_timeout: f64,
+}
+
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+fn load_items(path: &Path) -> Result<(Vec<Item>, Ids, String)> {
+    if path.extension().is_some_and(|e| e == "toml") {
+        let trial = Trial::load(path)?;
+        let ids = trial.manifest.manifest.ids;
+        let name = trial.manifest.manifest.name.clone();
+        Ok((from_trial(&trial), ids, name))
+    } else {
+        let rec = read_recording(path)?;
+        Ok((
+            from_recording(&rec),
+            Ids::default(),
+            path.display().to_string(),
+        ))
+    }
+}
+
+fn seconds(name: &str, v: f64) -> Result<Duration> {
+    if v.is_finite() && v > 0.0 {
+        Ok(Duration::from_secs_f64(v))
+    } else {
+        Err(format!("--{name} must be a positive number of seconds, found {v}").into())
+    }
+}
+
+fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
+    let input = a.input.expect("clap requires the input");
+    if !(a.speed.is_finite() && a.speed >= 0.0) {
+        return Err(format!(
+            "--speed must be >= 0 (0: as fast as possible), found {}",
+            a.speed
+        )
+        .into());
+    }
+    let (items, ids, name) = load_items(&input)?;
+    let opts = Options {
+        prefix: a.prefix,
+        speed: a.speed,
+        ready_timeout: seconds("ready-timeout", a.ready_timeout)?,
+        result_timeout: seconds("result-timeout", a.result_timeout)?,
+        progress: items.len() > 20
+            && std::io::stderr().is_terminal()
+            && std::io::stdout().is_terminal(),
+    };
+    let outcomes = replay(&items, ids, &opts)?;
+    let mut out = std::io::stdout().lock();
+    if a.json {
+        for (it, o) in items.iter().zip(&outcomes) {
+            writeln!(out, "{}", json_line(it, o))?;
+        }
+    } else {
+        writeln!(out, "{name}: {} touchdowns", items.len())?;
+        write!(out, "{}", table(&items, &outcomes))?;
+    }
+    let failed = outcomes
+        .iter()
+        .any(|o| !matches!(o, Outcome::Result(r) if r.is_ok()));
+    Ok(if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn run() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        None => run_replay(cli.replay),
+        Some(Command::Record { trial, output }) => {
+            let t = Trial::load(&trial)?;
+            let items = from_trial(&t);
+            let rec = to_recording(&items);
+            write_binary(&output, &rec).map_err(|e| format!("{}: {e}", output.display()))?;
+            for it in &items {
+                if let Err(e) = &it.state {
+                    eprintln!("footstrike-replay: touchdown {} not recorded: {e}", it.id);
+                }
+            }
+            eprintln!(
+                "footstrike-replay: recorded {} of {} touchdowns to {}",
+                rec.len(),
+                items.len(),
+                output.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Body { trial, id }) => {
+            let t = footstrike_replay::manifest::LoadedManifest::load(&trial)?;
+            let m = &t.manifest;
+            let id = id.unwrap_or(if m.ids.body_id != 0 { m.ids.body_id } else { 1 });
+            let p = scaled_body(m.subject.mass_kg, m.subject.height_m)?;
+            let name = format!(
+                "{} ({} kg, {} m), Table 1 scaled",
+                m.name, m.subject.mass_kg, m.subject.height_m
+            );
+            print!("{}", body_table(id, &name, &p));
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("footstrike-replay: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

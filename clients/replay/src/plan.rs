@@ -1,0 +1,89 @@
+//! What a replay sends: one [`Item`] per touchdown, from a trial or from a recording.
+
+use footstrike_msgs::{Foot, SourceId, TouchdownState};
+
+use crate::detection::{from_force, from_kinematics};
+use crate::manifest::DetectionMethod;
+use crate::recording::Recorded;
+use crate::state::{StrikeSource, estimate};
+use crate::trial::Trial;
+
+/// One touchdown to publish, or one that could not be turned into a state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// Id echoed in the output (the touchdown's index in a trial, the line's id in a JSON
+    /// recording).
+    pub id: u64,
+    /// Time in the trial, s, when known.
+    pub time_s: Option<f64>,
+    /// Which foot.
+    pub foot: Foot,
+    /// The state to send, or why there is none.
+    pub state: Result<TouchdownState, String>,
+    /// Where the strike index came from, when known.
+    pub strike_source: Option<StrikeSource>,
+}
+
+/// Every touchdown of `trial`: detected with the manifest's method, each turned into a state.
+/// Touchdowns without a state (too close to the start, markers missing) are kept as items
+/// with the reason, so that none is dropped silently.
+pub fn from_trial(trial: &Trial) -> Vec<Item> {
+    let m = &trial.manifest.manifest;
+    let tds = match m.detection_method() {
+        DetectionMethod::Force => from_force(trial, &m.detection),
+        DetectionMethod::Kinematic => from_kinematics(trial, &m.detection),
+    };
+    tds.iter()
+        .enumerate()
+        .map(|(i, td)| {
+            let est = estimate(trial, td);
+            Item {
+                id: i as u64,
+                time_s: Some(td.time_s),
+                foot: td.foot,
+                strike_source: est.as_ref().ok().map(|e| e.strike_source),
+                state: est
+                    .map(|e| {
+                        let mut s = TouchdownState::new(
+                            SourceId::new(m.ids.pipeline, m.ids.subject, td.foot),
+                            i as u64,
+                            e.strike_index,
+                            e.q,
+                            e.qdot,
+                        );
+                        s.body_id = m.ids.body_id;
+                        s
+                    })
+                    .map_err(|e| e.message),
+            }
+        })
+        .collect()
+}
+
+/// The items of a recording, in its order; ids are the recorded sequence numbers (the
+/// touchdown's index for a recorded trial, the line's `id` for JSON lines).
+pub fn from_recording(rec: &[Recorded]) -> Vec<Item> {
+    rec.iter()
+        .map(|r| Item {
+            id: r.state.sequence,
+            time_s: r.time_s,
+            foot: r.foot,
+            state: Ok(r.state),
+            strike_source: None,
+        })
+        .collect()
+}
+
+/// The recording of a trial's items (those with a state).
+pub fn to_recording(items: &[Item]) -> Vec<Recorded> {
+    items
+        .iter()
+        .filter_map(|it| {
+            Some(Recorded {
+                time_s: it.time_s,
+                foot: it.foot,
+                state: *it.state.as_ref().ok()?,
+            })
+        })
+        .collect()
+}

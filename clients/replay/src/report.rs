@@ -1,0 +1,247 @@
+//! The replay's output: a table row per touchdown and a per-foot summary, or one JSON line per
+//! touchdown (the fields of `footstrike eval`'s output plus `time`, `foot`, `strike_pattern`
+//! and the state sent).
+
+use footstrike::model::StrikePattern;
+use footstrike_msgs::Foot;
+use footstrike_msgs::json::{ResultLine, error_message};
+use serde_json::{Value, json};
+
+use crate::plan::Item;
+use crate::replay::Outcome;
+
+fn foot_name(f: Foot) -> &'static str {
+    match f {
+        Foot::Left => "left",
+        Foot::Right => "right",
+        Foot::Unknown => "unknown",
+    }
+}
+
+/// Overstride (paper section 2.2): the shank leans back at touchdown, `beta > 0` (the knee
+/// behind the ankle, the foot landing in front of the body).
+pub fn overstride(beta: f64) -> bool {
+    beta > 0.0
+}
+
+/// The JSON line of one touchdown.
+pub fn json_line(item: &Item, outcome: &Outcome) -> String {
+    let mut v = match outcome {
+        Outcome::Result(r) => serde_json::to_value(ResultLine::from_impact_result(item.id, r)),
+        Outcome::Error(e) => serde_json::to_value(ResultLine::error(Some(item.id), e.clone())),
+    }
+    .expect("a result line serialises");
+    let obj = v.as_object_mut().expect("a result line is an object");
+    obj.insert("time".into(), json!(item.time_s));
+    obj.insert("foot".into(), json!(foot_name(item.foot)));
+    if let Ok(s) = &item.state {
+        let pattern = if (0.0..=1.0).contains(&s.strike_index) {
+            Value::from(StrikePattern::from_strike_index(s.strike_index).abbreviation())
+        } else {
+            Value::Null
+        };
+        obj.insert("strike_pattern".into(), pattern);
+        obj.insert(
+            "state".into(),
+            json!({
+                "strike_index": s.strike_index,
+                "strike_source": item.strike_source,
+                "q": s.q,
+                "qdot": s.qdot,
+                "body_id": s.body_id,
+                "source": { "pipeline": s.source.pipeline, "subject": s.source.subject, "foot": foot_name(s.source.foot()) },
+                "sequence": s.sequence,
+            }),
+        );
+    }
+    serde_json::to_string(&v).expect("JSON values serialise")
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (mean, sd)
+}
+
+/// The table: a header, one row per touchdown, and the per-foot summary.
+pub fn table(items: &[Item], outcomes: &[Outcome]) -> String {
+    let mut s = String::new();
+    s.push_str("  time_s  foot    s     pattern  shank_deg  overstride  T_c/T    m_e_kg   mu_c\n");
+    for (it, o) in items.iter().zip(outcomes) {
+        let time = it
+            .time_s
+            .map_or("       -".to_string(), |t| format!("{t:8.3}"));
+        let foot = foot_name(it.foot);
+        match (&it.state, o) {
+            (Ok(st), Outcome::Result(r)) if r.is_ok() => {
+                let beta = st.q[3].to_degrees();
+                s.push_str(&format!(
+                    "{time}  {foot:<6} {:5.2}   {}     {:7.1}    {:<10}  {:6.3}  {:7.2}  {:6.3}\n",
+                    st.strike_index,
+                    StrikePattern::from_strike_index(st.strike_index).abbreviation(),
+                    beta,
+                    if overstride(st.q[3]) { "yes" } else { "no" },
+                    r.cmske_ratio,
+                    r.effective_mass,
+                    r.critical_friction,
+                ));
+            }
+            (_, Outcome::Result(r)) => {
+                s.push_str(&format!(
+                    "{time}  {foot:<6} rejected: {}\n",
+                    error_message(r)
+                ));
+            }
+            (_, Outcome::Error(e)) => s.push_str(&format!("{time}  {foot:<6} error: {e}\n")),
+        }
+    }
+    s.push_str(&summary(items, outcomes));
+    s
+}
+
+/// Per-foot mean and SD of the strike index, shank angle, `T_c/T`, `m_e` and `mu_c` over the
+/// evaluated touchdowns, plus counts of the patterns and of the touchdowns without a result.
+pub fn summary(items: &[Item], outcomes: &[Outcome]) -> String {
+    let mut s = String::from("\nper foot (mean +/- SD over evaluated touchdowns)\n");
+    for foot in [Foot::Left, Foot::Right, Foot::Unknown] {
+        let rows: Vec<_> = items
+            .iter()
+            .zip(outcomes)
+            .filter(|(it, _)| it.foot == foot)
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let ok: Vec<_> = rows
+            .iter()
+            .filter_map(|(it, o)| match (&it.state, o) {
+                (Ok(st), Outcome::Result(r)) if r.is_ok() => Some((st, r)),
+                _ => None,
+            })
+            .collect();
+        let col = |f: &dyn Fn(
+            &(
+                &footstrike_msgs::TouchdownState,
+                &footstrike_msgs::ImpactResult,
+            ),
+        ) -> f64| { mean_sd(&ok.iter().map(f).collect::<Vec<_>>()) };
+        let (si, si_sd) = col(&|(st, _)| st.strike_index);
+        let (b, b_sd) = col(&|(st, _)| st.q[3].to_degrees());
+        let (tc, tc_sd) = col(&|(_, r)| r.cmske_ratio);
+        let (me, me_sd) = col(&|(_, r)| r.effective_mass);
+        let (mu, mu_sd) = col(&|(_, r)| r.critical_friction);
+        let mut pats = [0usize; 3];
+        for (st, _) in &ok {
+            pats[StrikePattern::from_strike_index(st.strike_index) as usize] += 1;
+        }
+        s.push_str(&format!(
+            "{:<7} n={:<3} s {:.2}+/-{:.2}  shank {:.1}+/-{:.1} deg  T_c/T {:.3}+/-{:.3}  m_e {:.2}+/-{:.2} kg  mu_c {:.3}+/-{:.3}  RFS/MFS/FFS {}/{}/{}  without result {}\n",
+            foot_name(foot),
+            ok.len(),
+            si, si_sd, b, b_sd, tc, tc_sd, me, me_sd, mu, mu_sd,
+            pats[0], pats[1], pats[2],
+            rows.len() - ok.len(),
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use footstrike_msgs::{ImpactResult, SourceId, StatusCode, TouchdownState};
+
+    fn item(id: u64, foot: Foot, s: f64, beta: f64) -> Item {
+        Item {
+            id,
+            time_s: Some(id as f64 * 0.35),
+            foot,
+            state: Ok(TouchdownState::new(
+                SourceId::new(1, 1, foot),
+                id,
+                s,
+                [0.0, 0.0, 0.0, beta, 0.3],
+                [2.0, -1.0, 0.0, 0.0, 0.0],
+            )),
+            strike_source: None,
+        }
+    }
+
+    fn ok(ratio: f64) -> Outcome {
+        Outcome::Result(ImpactResult {
+            cmske_ratio: ratio,
+            effective_mass: 10.0 * ratio,
+            critical_friction: 0.1,
+            ..ImpactResult::default()
+        })
+    }
+
+    #[test]
+    fn table_rows_and_summary() {
+        let items = vec![
+            item(0, Foot::Left, 0.1, 0.2),
+            item(1, Foot::Right, 0.8, -0.1),
+            item(2, Foot::Left, 0.2, 0.1),
+            Item {
+                state: Err("a landmark is missing".into()),
+                ..item(3, Foot::Right, 0.0, 0.0)
+            },
+        ];
+        let outcomes = vec![
+            ok(0.5),
+            ok(0.1),
+            ok(0.7),
+            Outcome::Error("a landmark is missing".into()),
+        ];
+        let t = table(&items, &outcomes);
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(
+            lines[1].contains("left") && lines[1].contains("RFS") && lines[1].contains("yes"),
+            "{t}"
+        );
+        assert!(lines[2].contains("FFS") && lines[2].contains(" no "), "{t}");
+        assert!(lines[4].contains("error: a landmark is missing"), "{t}");
+        // Left: T_c/T 0.5 and 0.7: mean 0.6, sample SD 0.141.
+        let left = lines.iter().find(|l| l.starts_with("left ")).unwrap();
+        assert!(
+            left.contains("n=2") && left.contains("T_c/T 0.600+/-0.141"),
+            "{left}"
+        );
+        let right = lines.iter().find(|l| l.starts_with("right ")).unwrap();
+        assert!(
+            right.contains("n=1") && right.contains("without result 1"),
+            "{right}"
+        );
+    }
+
+    #[test]
+    fn json_lines_carry_eval_fields_and_the_state() {
+        let it = item(5, Foot::Right, 0.25, 0.2);
+        let v: Value = serde_json::from_str(&json_line(&it, &ok(0.9))).unwrap();
+        assert_eq!(v["id"], 5);
+        assert_eq!(v["status"], "ok");
+        assert_eq!(v["cmske_ratio"], 0.9);
+        assert_eq!(v["foot"], "right");
+        assert_eq!(v["strike_pattern"], "RFS");
+        assert_eq!(v["time"], 1.75);
+        assert_eq!(v["state"]["q"][3], 0.2);
+        assert_eq!(v["state"]["strike_index"], 0.25);
+        let rejected = Outcome::Result(ImpactResult {
+            status: StatusCode::ZeroKineticEnergy as u32,
+            ..ImpactResult::default()
+        });
+        let e: Value = serde_json::from_str(&json_line(&it, &rejected)).unwrap();
+        assert_eq!(e["status"], "error");
+        assert!(e["error"].as_str().unwrap().contains("kinetic energy"));
+        assert!(e.get("cmske").is_none());
+    }
+}

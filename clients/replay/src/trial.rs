@@ -1,0 +1,355 @@
+//! [`Trial`]: a manifest's files loaded, forces in the lab, landmarks tracked per frame.
+
+use std::fmt;
+use std::path::Path;
+
+use footstrike_msgs::Foot;
+use nalgebra::{Vector2, Vector3};
+
+use crate::c3d::read_c3d;
+use crate::error::ReadError;
+use crate::fukuchi::{read_fukuchi_forces, read_fukuchi_markers};
+use crate::landmarks::{Track, track};
+use crate::manifest::{
+    ForceFormat, LandmarkKind, LoadedManifest, ManifestError, MarkerFile, MarkerFormat, PlateFoot,
+    Side,
+};
+use crate::markers::{MISSING, MarkerTrajectories, unit_to_metres};
+use crate::mot::read_mot;
+use crate::trc::read_trc;
+
+/// Why a trial could not be loaded.
+#[derive(Debug)]
+pub enum TrialError {
+    /// The manifest.
+    Manifest(ManifestError),
+    /// A data file.
+    Read(ReadError),
+    /// The manifest and the data disagree (a marker or column that is not there, ...).
+    Mismatch {
+        /// The manifest.
+        manifest: std::path::PathBuf,
+        /// What does not match.
+        message: String,
+    },
+}
+
+impl fmt::Display for TrialError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TrialError::Manifest(e) => e.fmt(f),
+            TrialError::Read(e) => e.fmt(f),
+            TrialError::Mismatch { manifest, message } => {
+                write!(f, "{}: {message}", manifest.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for TrialError {}
+
+impl From<ManifestError> for TrialError {
+    fn from(e: ManifestError) -> Self {
+        TrialError::Manifest(e)
+    }
+}
+
+impl From<ReadError> for TrialError {
+    fn from(e: ReadError) -> Self {
+        TrialError::Read(e)
+    }
+}
+
+/// The sagittal plane of the lab: unit vectors forward and up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sagittal {
+    /// Running direction.
+    pub forward: Vector3<f64>,
+    /// Vertical, upwards.
+    pub up: Vector3<f64>,
+}
+
+impl Sagittal {
+    /// A lab point in the model's plane: `(forward, up)` components, m.
+    pub fn project(&self, p: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(p.dot(&self.forward), p.dot(&self.up))
+    }
+
+    /// The horizontal part of a lab vector (its `up` component removed).
+    pub fn horizontal(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        p - self.up * p.dot(&self.up)
+    }
+}
+
+/// Ground reaction force of one plate over time, lab axes, on the marker clock.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateData {
+    /// Which foot the plate measures.
+    pub foot: PlateFoot,
+    /// Sampling rate, Hz.
+    pub rate_hz: f64,
+    /// Sample times, s (marker clock).
+    pub times: Vec<f64>,
+    /// Force on the subject, lab axes, N.
+    pub force: Vec<[f64; 3]>,
+    /// Centre of pressure, lab axes, m; NaN where the plate is unloaded (`|F_up| < off_n`).
+    pub cop: Vec<[f64; 3]>,
+}
+
+/// The landmark tracks of one leg, lab axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegTracks {
+    /// Left or right.
+    pub foot: Foot,
+    /// Heel.
+    pub heel: Track,
+    /// Toe.
+    pub toe: Track,
+    /// Ankle joint centre.
+    pub ankle: Track,
+    /// Knee joint centre.
+    pub knee: Track,
+    /// Hip joint centre.
+    pub hip: Track,
+    /// See [`Side::foot_length_m`].
+    pub foot_length_m: Option<f64>,
+    /// Heel-to-toe angle of the standing foot (rad, positive heel up): the zero of `alpha`.
+    pub foot_angle_offset: f64,
+}
+
+/// A loaded trial.
+#[derive(Debug, Clone)]
+pub struct Trial {
+    /// The manifest.
+    pub manifest: LoadedManifest,
+    /// The trial's markers.
+    pub markers: MarkerTrajectories,
+    /// The sagittal plane.
+    pub plane: Sagittal,
+    /// Legs with landmarks, left first.
+    pub legs: Vec<LegTracks>,
+    /// Force plates (empty without forces).
+    pub plates: Vec<PlateData>,
+}
+
+fn read_markers(m: &LoadedManifest, f: &MarkerFile) -> Result<MarkerTrajectories, TrialError> {
+    let path = m.resolve(&f.file);
+    Ok(match f.format {
+        MarkerFormat::Trc => read_trc(&path)?,
+        MarkerFormat::C3d => read_c3d(&path)?.points,
+        MarkerFormat::FukuchiText => {
+            let unit = f.unit.as_deref().unwrap_or("mm");
+            let scale = unit_to_metres(unit).ok_or_else(|| TrialError::Mismatch {
+                manifest: m.path.clone(),
+                message: format!("unit {unit:?} is not mm, cm or m"),
+            })?;
+            read_fukuchi_markers(&path, f.rate_hz.unwrap_or(0.0), scale)?
+        }
+    })
+}
+
+impl Trial {
+    /// Loads the manifest at `path` and every file it names.
+    pub fn load(path: &Path) -> Result<Trial, TrialError> {
+        let manifest = LoadedManifest::load(path)?;
+        Self::from_manifest(manifest)
+    }
+
+    /// Loads the files of a parsed manifest.
+    pub fn from_manifest(manifest: LoadedManifest) -> Result<Trial, TrialError> {
+        let mismatch = |message: String| TrialError::Mismatch {
+            manifest: manifest.path.clone(),
+            message,
+        };
+        let m = &manifest.manifest;
+        let markers = read_markers(&manifest, &m.markers)?;
+        let static_trial = match &m.static_trial {
+            Some(f) => Some(read_markers(&manifest, f)?),
+            None => None,
+        };
+        let plane = Sagittal {
+            forward: Vector3::from(m.axes.forward.vector()),
+            up: Vector3::from(m.axes.up.vector()),
+        };
+        let mut legs = Vec::new();
+        for (foot, side) in [
+            (Foot::Left, &m.landmarks.left),
+            (Foot::Right, &m.landmarks.right),
+        ] {
+            let Some(side) = side else { continue };
+            let right = foot == Foot::Right;
+            let name = if right { "right" } else { "left" };
+            let t = |l, n: &str| {
+                track(
+                    l,
+                    &markers,
+                    static_trial.as_ref(),
+                    right,
+                    &format!("landmarks.{name}.{n}"),
+                )
+                .map_err(mismatch)
+            };
+            let heel = t(&side.heel, "heel")?;
+            let toe = t(&side.toe, "toe")?;
+            let ankle = t(&side.ankle, "ankle")?;
+            let knee = t(&side.knee, "knee")?;
+            let hip = t(&side.hip, "hip")?;
+            let foot_angle_offset = match (&static_trial, m.state.foot_angle_offset_deg) {
+                (_, Some(deg)) => deg.to_radians(),
+                (Some(st), None) => standing_foot_angle(side, st, &plane).map_err(|e| {
+                    mismatch(format!(
+                        "landmarks.{name}.heel/toe, standing foot angle: {e}"
+                    ))
+                })?,
+                (None, None) => 0.0,
+            };
+            legs.push(LegTracks {
+                foot,
+                heel,
+                toe,
+                ankle,
+                knee,
+                hip,
+                foot_length_m: side.foot_length_m,
+                foot_angle_offset,
+            });
+        }
+        let plates = match &m.forces {
+            None => Vec::new(),
+            Some(f) => load_plates(&manifest, f, m.detection.off_n)?,
+        };
+        Ok(Trial {
+            manifest,
+            markers,
+            plane,
+            legs,
+            plates,
+        })
+    }
+
+    /// The legs' tracks for `foot`.
+    pub fn leg(&self, foot: Foot) -> Option<&LegTracks> {
+        self.legs.iter().find(|l| l.foot == foot)
+    }
+}
+
+/// The heel-to-toe angle (positive heel above toe) of the standing foot: mean over the static
+/// trial. Only direct-marker heel and toe landmarks can be evaluated there.
+fn standing_foot_angle(
+    side: &Side,
+    st: &MarkerTrajectories,
+    plane: &Sagittal,
+) -> Result<f64, String> {
+    let (LandmarkKind::Markers(heel), LandmarkKind::Markers(toe)) =
+        (side.heel.kind()?, side.toe.kind()?)
+    else {
+        return Err(
+            "heel and toe must be direct markers to measure the standing foot angle; \
+                    set state.foot_angle_offset_deg instead"
+                .into(),
+        );
+    };
+    let h = crate::landmarks::marker_indices(st, heel, "static")?;
+    let t = crate::landmarks::marker_indices(st, toe, "static")?;
+    let hp = crate::landmarks::time_mean(st, &h).ok_or("static heel markers never present")?;
+    let tp = crate::landmarks::time_mean(st, &t).ok_or("static toe markers never present")?;
+    let d = tp - hp;
+    Ok((-d.dot(&plane.up)).atan2(plane.horizontal(&d).norm()))
+}
+
+fn load_plates(
+    m: &LoadedManifest,
+    f: &crate::manifest::ForceFile,
+    off_n: f64,
+) -> Result<Vec<PlateData>, TrialError> {
+    let mismatch = |message: String| TrialError::Mismatch {
+        manifest: m.path.clone(),
+        message,
+    };
+    let path = m.resolve(&f.file);
+    let up_axis = Vector3::from(m.manifest.axes.up.vector());
+    let mut out = Vec::new();
+    match f.format {
+        ForceFormat::C3d => {
+            let c = read_c3d(&path)?;
+            for p in &f.plates {
+                let i = p.index.unwrap_or(1);
+                let plate = c.force_plates.get(i.wrapping_sub(1)).ok_or_else(|| {
+                    mismatch(format!(
+                        "forces: plate index {i}, but {} has {} force platform(s)",
+                        path.display(),
+                        c.force_plates.len()
+                    ))
+                })?;
+                let s = plate.lab_series(&c.analog, c.length_scale, off_n);
+                out.push(PlateData {
+                    foot: p.foot,
+                    rate_hz: s.rate_hz,
+                    times: s.times.iter().map(|t| t + f.start_s).collect(),
+                    force: s.force,
+                    cop: s.cop,
+                });
+            }
+        }
+        ForceFormat::Mot | ForceFormat::FukuchiText => {
+            let table = if f.format == ForceFormat::Mot {
+                read_mot(&path)?
+            } else {
+                read_fukuchi_forces(&path, f.rate_hz.unwrap_or(0.0))?
+            };
+            let rate_hz = f.rate_hz.or_else(|| table.rate_hz()).ok_or_else(|| {
+                mismatch("forces: cannot tell the sampling rate (fewer than two rows)".into())
+            })?;
+            for p in &f.plates {
+                let default_force = ["Fx", "Fy", "Fz"].map(String::from);
+                let default_cop = ["COPx", "COPy", "COPz"].map(String::from);
+                let fc = p.force.as_ref().unwrap_or(&default_force);
+                let cc = p.cop.as_ref().unwrap_or(&default_cop);
+                let col = |name: &String| {
+                    table.column(name).ok_or_else(|| {
+                        mismatch(format!("forces: no column {name:?} in {}", path.display()))
+                    })
+                };
+                let fcols = [col(&fc[0])?, col(&fc[1])?, col(&fc[2])?];
+                let ccols = [col(&cc[0])?, col(&cc[1])?, col(&cc[2])?];
+                let unit =
+                    p.cop_unit
+                        .as_deref()
+                        .unwrap_or(if f.format == ForceFormat::FukuchiText {
+                            "mm"
+                        } else {
+                            "m"
+                        });
+                let scale = unit_to_metres(unit).ok_or_else(|| {
+                    mismatch(format!("forces: cop_unit {unit:?} is not mm, cm or m"))
+                })?;
+                let n = table.n_rows();
+                let mut force = Vec::with_capacity(n);
+                let mut cop = Vec::with_capacity(n);
+                for r in 0..n {
+                    let fv = [fcols[0][r], fcols[1][r], fcols[2][r]];
+                    let up = Vector3::from(fv).dot(&up_axis);
+                    force.push(fv);
+                    // Unloaded samples hold placeholders (Fukuchi: the plate centre), not a COP.
+                    if up >= off_n.max(1e-9) {
+                        cop.push([
+                            ccols[0][r] * scale,
+                            ccols[1][r] * scale,
+                            ccols[2][r] * scale,
+                        ]);
+                    } else {
+                        cop.push(MISSING);
+                    }
+                }
+                out.push(PlateData {
+                    foot: p.foot,
+                    rate_hz,
+                    times: table.time().iter().map(|t| t + f.start_s).collect(),
+                    force,
+                    cop,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
