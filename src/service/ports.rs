@@ -34,6 +34,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use footstrike_client::services;
 use footstrike_msgs::service::ServiceLimits;
 use footstrike_msgs::{ImpactResult, ServiceNames, TouchdownState};
 use iceoryx2::node::Node;
@@ -42,7 +43,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
-use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ServiceName, ipc};
+use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ipc};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 /// The iceoryx2 service variant of the daemon: inter-process, shared memory.
@@ -67,16 +68,12 @@ impl PortError {
     }
 }
 
-fn service_name(name: &str) -> Result<ServiceName, PortError> {
-    ServiceName::new(name)
-        .map_err(|e| PortError::new(format!("invalid service name \"{name}\""), e))
-}
-
 const QOS_HINT: &str = "(the service exists with other settings: every client and daemon on \
                         this prefix must use the same limits)";
 
 /// Opens or creates the publish-subscribe service `name` with `limits` (safe overflow off,
-/// history 0).
+/// history 0), through the settings shared with every client
+/// ([`footstrike_client::services`]).
 pub fn open_pubsub<T>(
     node: &Node<Ipc>,
     name: &str,
@@ -85,42 +82,24 @@ pub fn open_pubsub<T>(
 where
     T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static,
 {
-    node.service_builder(&service_name(name)?)
-        .publish_subscribe::<T>()
-        .max_publishers(limits.max_publishers)
-        .max_subscribers(limits.max_subscribers)
-        .max_nodes(limits.max_nodes)
-        .subscriber_max_buffer_size(limits.subscriber_buffer)
-        .history_size(0)
-        .enable_safe_overflow(false)
-        .open_or_create()
-        .map_err(|e| {
-            PortError::new(
-                format!("cannot open publish-subscribe service \"{name}\""),
-                format!("{e:?} {QOS_HINT}"),
-            )
-        })
+    let what = || format!("cannot open publish-subscribe service \"{name}\"");
+    let service = services::service_name(name, name).map_err(|e| PortError::new(what(), e))?;
+    services::open_publish_subscribe::<T>(node, &service, *limits)
+        .map_err(|e| PortError::new(what(), format!("{e} {QOS_HINT}")))
 }
 
 /// Opens or creates the event service `name` paired with a publish-subscribe service of
-/// `limits`: one notifier per publisher, one listener per subscriber.
+/// `limits`: one notifier per publisher, one listener per subscriber
+/// ([`footstrike_client::services`]).
 pub fn open_event(
     node: &Node<Ipc>,
     name: &str,
     limits: &ServiceLimits,
 ) -> Result<event::PortFactory<Ipc>, PortError> {
-    node.service_builder(&service_name(name)?)
-        .event()
-        .max_notifiers(limits.max_publishers)
-        .max_listeners(limits.max_subscribers)
-        .max_nodes(limits.max_nodes)
-        .open_or_create()
-        .map_err(|e| {
-            PortError::new(
-                format!("cannot open event service \"{name}\""),
-                format!("{e:?} {QOS_HINT}"),
-            )
-        })
+    let what = || format!("cannot open event service \"{name}\"");
+    let service = services::service_name(name, name).map_err(|e| PortError::new(what(), e))?;
+    services::open_event(node, &service, *limits)
+        .map_err(|e| PortError::new(what(), format!("{e} {QOS_HINT}")))
 }
 
 /// Drops results for subscribers whose buffer stays full, and counts the drops.

@@ -38,7 +38,7 @@
 mod client;
 mod error;
 pub mod pending;
-mod services;
+pub mod services;
 
 pub use client::{Client, ClientBuilder, ClientStats, Reply};
 pub use error::ClientError;

@@ -5,6 +5,9 @@
 //! [`ServiceLimits`]: the pub/sub limits as given, safe overflow off (a publisher waits for
 //! room in a full buffer instead of overwriting the oldest sample) and no history; the paired
 //! event service with one notifier per publisher and one listener per subscriber.
+//!
+//! This is the one place that turns [`ServiceLimits`] into iceoryx2 settings: the daemon
+//! (`footstrike serve`) opens its services through these functions too.
 
 use footstrike_msgs::service::ServiceLimits;
 use iceoryx2::prelude::*;
@@ -13,7 +16,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 use crate::error::ClientError;
 
 /// The service name for `name`, or [`ClientError::InvalidPrefix`].
-pub(crate) fn service_name(name: &str, prefix: &str) -> Result<ServiceName, ClientError> {
+pub fn service_name(name: &str, prefix: &str) -> Result<ServiceName, ClientError> {
     ServiceName::new(name).map_err(|e| ClientError::InvalidPrefix {
         prefix: prefix.to_owned(),
         reason: format!("{name:?}: {e:?}"),
@@ -21,7 +24,7 @@ pub(crate) fn service_name(name: &str, prefix: &str) -> Result<ServiceName, Clie
 }
 
 /// Opens (or creates) the pub/sub service `name` with `limits`.
-pub(crate) fn open_publish_subscribe<T>(
+pub fn open_publish_subscribe<T>(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     limits: ServiceLimits,
@@ -42,7 +45,7 @@ where
 }
 
 /// Opens (or creates) the event service paired with the pub/sub service of `limits`.
-pub(crate) fn open_event(
+pub fn open_event(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     limits: ServiceLimits,
