@@ -14,7 +14,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use footstrike_msgs::TouchdownState;
 use iceoryx2::node::Node;
 use iceoryx2::prelude::{
-    CallbackProgression, NodeBuilder, NodeName, SignalHandlingMode, WaitSetBuilder,
+    CallbackProgression, NodeBuilder, NodeName, PortFactory, SignalHandlingMode, WaitSetBuilder,
 };
 use iceoryx2::waitset::WaitSetRunResult;
 
@@ -200,6 +200,7 @@ impl Daemon {
         let mut next_stats = start + config.stats_interval;
         let mut next_cleanup = start + config.cleanup_interval;
         let mut logged = worker.stats.clone();
+        let mut publisher_limit = PublisherLimit::default();
         while !shutdown.requested() {
             let mut ticked = false;
             let outcome = waitset.wait_and_process_once(|id| {
@@ -224,6 +225,7 @@ impl Daemon {
             }
             worker.serve_available(&mut shutdown);
             if ticked {
+                publisher_limit.check(&ports, &config);
                 let now = Instant::now();
                 if now >= next_cleanup {
                     cleanup_dead_nodes(&node, worker.stats, "periodic");
@@ -371,6 +373,39 @@ impl Worker<'_> {
         if let Err(e) = self.ports.impact_notifier.notify() {
             tracing::warn!(error = ?e, "notifying result listeners failed");
         }
+    }
+}
+
+/// Says in the log when the touchdown service is full of publishers. iceoryx2 refuses the
+/// next publisher inside that pipeline's own process, so the daemon cannot see a refusal;
+/// what it can see, on each housekeeping tick, is that the limit is reached.
+#[derive(Default)]
+struct PublisherLimit {
+    reached: bool,
+}
+
+impl PublisherLimit {
+    fn check(&mut self, ports: &DaemonPorts, config: &DaemonConfig) {
+        let publishers = ports
+            .touchdown_service
+            .dynamic_config()
+            .number_of_publishers();
+        let max = config.touchdown_limits.max_publishers;
+        if publishers >= max && !self.reached {
+            tracing::warn!(
+                publishers = publishers as u64,
+                max_publishers = max as u64,
+                "the touchdown service is at max_publishers: further pipelines are refused until \
+                 one disconnects (raise [touchdown] max_publishers, the same on every client)"
+            );
+        } else if publishers < max && self.reached {
+            tracing::info!(
+                publishers = publishers as u64,
+                max_publishers = max as u64,
+                "the touchdown service accepts publishers again"
+            );
+        }
+        self.reached = publishers >= max;
     }
 }
 

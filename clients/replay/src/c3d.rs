@@ -184,7 +184,8 @@ impl Reader<'_> {
     }
 
     fn take(&self, offset: usize, n: usize, what: &str) -> Result<&[u8], ReadError> {
-        self.bytes.get(offset..offset + n).ok_or_else(|| {
+        let range = offset..offset.checked_add(n).unwrap_or(usize::MAX);
+        self.bytes.get(range).ok_or_else(|| {
             self.err(
                 offset,
                 format!(
@@ -485,9 +486,19 @@ fn parse_parameters(
                 .map(|&d| usize::from(d))
                 .collect();
             p += 2 + ndims;
-            let count: usize = dims.iter().product();
-            let raw = r.take(p, count * size, "parameter data")?;
-            if p + count * size > end {
+            // Corrupt dimensions can overflow the product: checked, so they are a read error.
+            let Some((count, bytes)) = dims
+                .iter()
+                .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+                .and_then(|count| Some((count, count.checked_mul(size)?)))
+            else {
+                return Err(r.err(
+                    p,
+                    format!("parameter {name} has dimensions {dims:?} too large to be real"),
+                ));
+            };
+            let raw = r.take(p, bytes, "parameter data")?;
+            if p + bytes > end {
                 return Err(r.err(
                     p,
                     format!("parameter {name} runs past the parameter section"),

@@ -171,6 +171,13 @@ pub fn read_recording(path: &Path) -> Result<Vec<Recorded>, ReadError> {
             "expected a binary recording (FSREPLAY) or UTF-8 JSON lines",
         )
     })?;
+    if text.trim().is_empty() {
+        return Err(ReadError::byte(
+            path,
+            0,
+            "expected a binary recording (FSREPLAY) or JSON lines, found an empty file",
+        ));
+    }
     read_json_lines(&text, path)
 }
 
