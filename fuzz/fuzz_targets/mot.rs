@@ -1,0 +1,16 @@
+//! The MOT/STO reader on arbitrary text: Ok or a `ReadError` naming the file, never a panic.
+#![no_main]
+
+use std::path::Path;
+
+use footstrike_replay::mot::parse_mot;
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = std::str::from_utf8(data) {
+        let file = Path::new("fuzz.mot");
+        if let Err(e) = parse_mot(text, file) {
+            assert_eq!(e.file, file);
+        }
+    }
+});
