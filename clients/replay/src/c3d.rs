@@ -184,7 +184,7 @@ impl Reader<'_> {
     }
 
     fn take(&self, offset: usize, n: usize, what: &str) -> Result<&[u8], ReadError> {
-        let range = offset..offset.checked_add(n).unwrap_or(usize::MAX);
+        let range = offset..offset.saturating_add(n);
         self.bytes.get(range).ok_or_else(|| {
             self.err(
                 offset,
