@@ -197,6 +197,8 @@ impl ClientBuilder {
             pending: Pending::new(),
             queue: VecDeque::new(),
             ready: false,
+            reconnecting: false,
+            next_reconnect_probe: Instant::now(),
             probe_nonce: 0,
             stats: ClientStats::default(),
             publisher,
@@ -228,6 +230,11 @@ pub struct Client {
     /// Received replies not yet handed out.
     queue: VecDeque<Reply>,
     ready: bool,
+    /// Set when a touchdown reached no daemon: [`Client::submit_raw`] re-runs the readiness
+    /// probe (without blocking) and resumes once a daemon answers it.
+    reconnecting: bool,
+    /// Earliest time of the next probe while reconnecting.
+    next_reconnect_probe: Instant,
     /// Nonce of the current readiness probe, in its `capture_time_ns`.
     probe_nonce: u64,
     stats: ClientStats,
@@ -339,7 +346,9 @@ impl Client {
     /// overwritten; everything else, including `version` and `body_id`, as given). Does not
     /// wait for the result; returns the ticket it will be matched by.
     ///
-    /// Fails without sending when the client is not ready ([`ClientError::NotReady`]), when
+    /// Fails without sending when the client is not ready ([`ClientError::NotReady`]; after
+    /// the daemon has gone, [`ClientError::Disconnected`] until a daemon answers the probe
+    /// this call re-publishes, see [`ClientError::Disconnected`]), when
     /// [`Client::max_in_flight`] results are outstanding ([`ClientError::InFlightLimit`]), or
     /// when `body_id` is [`PING_BODY_ID`]. Blocks while the daemon's input buffer is full
     /// (backpressure, never loss).
@@ -356,11 +365,17 @@ impl Client {
     /// [`Client::submit`]; a `(source, sequence)` already in flight is refused
     /// ([`ClientError::SequenceInFlight`]).
     pub fn submit_raw(&mut self, state: TouchdownState) -> Result<Ticket, ClientError> {
-        if !self.ready {
-            return Err(ClientError::NotReady);
-        }
         if state.body_id == PING_BODY_ID {
             return Err(ClientError::ReservedBodyId);
+        }
+        if !self.ready {
+            if !self.reconnecting {
+                return Err(ClientError::NotReady);
+            }
+            self.reconnect_step()?;
+            if !self.ready {
+                return Err(ClientError::Disconnected);
+            }
         }
         if self.pending.len() >= self.max_in_flight {
             return Err(ClientError::InFlightLimit {
@@ -377,7 +392,7 @@ impl Client {
             Ok(0) => {
                 // No daemon subscribes any more: nobody will answer.
                 self.pending.give_up(ticket);
-                self.ready = false;
+                self.start_reconnecting();
                 return Err(ClientError::Disconnected);
             }
             Ok(_) => {}
@@ -457,6 +472,41 @@ impl Client {
         }
     }
 
+    /// Stops waiting for the result of `ticket` (e.g. after a timeout of the caller's own, or
+    /// when the daemon died with it in its buffer): it no longer counts as in flight; should
+    /// its result still come it is reported as [`Reply::Late`]. Returns whether `ticket` was
+    /// in flight.
+    pub fn give_up(&mut self, ticket: Ticket) -> bool {
+        self.pending.give_up(ticket)
+    }
+
+    /// The daemon has gone (a touchdown reached no subscriber): keep the ports (the services
+    /// persist, both sides `open_or_create` them) and re-run the handshake from the next
+    /// submits, with a fresh probe nonce so that no stale answer counts.
+    fn start_reconnecting(&mut self) {
+        self.ready = false;
+        self.reconnecting = true;
+        self.probe_nonce = random_u64() | 1;
+        self.next_reconnect_probe = Instant::now();
+        tracing::warn!(prefix = %self.prefix, "daemon gone; re-probing on the next submits");
+    }
+
+    /// One non-blocking step of the re-handshake: takes what has arrived (the daemon's
+    /// `Pong` sets `ready`), else publishes a probe, at most one per [`PROBE_INTERVAL`]`.0`.
+    fn reconnect_step(&mut self) -> Result<(), ClientError> {
+        self.poll()?;
+        if self.ready {
+            return Ok(());
+        }
+        let now = Instant::now();
+        if now >= self.next_reconnect_probe {
+            self.send_probe()?;
+            self.next_reconnect_probe = now + PROBE_INTERVAL.0;
+        }
+        self.poll()?;
+        Ok(())
+    }
+
     /// Publishes one sample and wakes the daemon; returns how many subscribers received it.
     fn publish(&mut self, state: TouchdownState) -> Result<usize, ClientError> {
         let sample = self
@@ -505,7 +555,11 @@ impl Client {
     fn classify(&mut self, r: ImpactResult) {
         if r.status == StatusCode::Pong as u32 {
             if r.source == self.source && r.capture_time_ns == self.probe_nonce {
+                if self.reconnecting {
+                    tracing::info!(prefix = %self.prefix, "daemon answering again");
+                }
                 self.ready = true;
+                self.reconnecting = false;
             }
             return;
         }

@@ -27,8 +27,11 @@ pub enum ClientError {
     /// [`Client::submit`](crate::Client::submit) before the readiness handshake succeeded:
     /// the touchdown could have been lost silently, so it was not sent.
     NotReady,
-    /// The touchdown reached no subscriber: the daemon has gone. It was not sent; call
-    /// [`Client::wait_ready`](crate::Client::wait_ready) to wait for a daemon again.
+    /// The touchdown reached no subscriber: the daemon has gone. It was not sent (nothing is
+    /// in flight for it). The client keeps its ports; each further submit re-runs the
+    /// readiness probe without blocking and fails with `Disconnected` until a daemon (e.g. a
+    /// restarted one) has answered it, then sends again. Or call
+    /// [`Client::wait_ready`](crate::Client::wait_ready) to wait for a daemon.
     Disconnected,
     /// No result arrived within the timeout.
     Timeout {

@@ -479,7 +479,14 @@ fn a_vanished_daemon_is_reported() {
     );
     assert!(!client.is_ready());
     assert_eq!(client.in_flight(), 0);
-    assert_eq!(client.submit(touchdown(0.1)), Err(ClientError::NotReady));
+    // Still no daemon: refused again, explicitly, while the submit re-probes for a new one
+    // (tests/reliability_restart.rs checks that it resumes once one answers).
+    assert_eq!(
+        client.submit(touchdown(0.1)),
+        Err(ClientError::Disconnected)
+    );
+    assert_eq!(client.in_flight(), 0);
+    assert!(client.stats().probes >= 2, "the submit re-ran the probe");
 }
 
 #[test]
