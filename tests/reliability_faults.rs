@@ -20,6 +20,7 @@ use daemon_support::serve::{Serve, temp_file};
 use daemon_support::{RawClient, is_pong, source, touchdown, unique_prefix};
 use footstrike::model::{Body, Touchdown, evaluate};
 use footstrike::service::{Daemon, DaemonConfig};
+use footstrike_client::services;
 use footstrike_msgs::service::ServiceLimits;
 use footstrike_msgs::{ImpactResult, ServiceNames, SourceId, StatusCode, TouchdownState};
 use iceoryx2::port::listener::Listener;
@@ -133,30 +134,11 @@ fn touchdown_service(
     prefix: &str,
     td: ServiceLimits,
 ) -> Result<TouchdownServices, String> {
-    let name: ServiceName = ServiceNames::new(prefix)
-        .touchdown
-        .as_str()
-        .try_into()
-        .unwrap();
-    let ps = node
-        .service_builder(&name)
-        .publish_subscribe::<TouchdownState>()
-        .max_publishers(td.max_publishers)
-        .max_subscribers(td.max_subscribers)
-        .max_nodes(td.max_nodes)
-        .subscriber_max_buffer_size(td.subscriber_buffer)
-        .history_size(0)
-        .enable_safe_overflow(false)
-        .open_or_create()
-        .map_err(|e| format!("{e:?}"))?;
-    let ev = node
-        .service_builder(&name)
-        .event()
-        .max_notifiers(td.max_publishers)
-        .max_listeners(td.max_subscribers)
-        .max_nodes(td.max_nodes)
-        .open_or_create()
-        .map_err(|e| format!("{e:?}"))?;
+    let names = ServiceNames::new(prefix);
+    let name = services::service_name(&names.touchdown, prefix).map_err(|e| e.to_string())?;
+    let ps = services::open_publish_subscribe::<TouchdownState>(node, &name, td)
+        .map_err(|e| e.to_string())?;
+    let ev = services::open_event(node, &name, td).map_err(|e| e.to_string())?;
     Ok((ps, ev))
 }
 
@@ -197,30 +179,11 @@ impl Results {
     fn open(prefix: &str) -> Results {
         let node = node();
         let im = ServiceLimits::IMPACT;
-        let name: ServiceName = ServiceNames::new(prefix)
-            .impact
-            .as_str()
-            .try_into()
-            .unwrap();
-        let ps = node
-            .service_builder(&name)
-            .publish_subscribe::<ImpactResult>()
-            .max_publishers(im.max_publishers)
-            .max_subscribers(im.max_subscribers)
-            .max_nodes(im.max_nodes)
-            .subscriber_max_buffer_size(im.subscriber_buffer)
-            .history_size(0)
-            .enable_safe_overflow(false)
-            .open_or_create()
+        let names = ServiceNames::new(prefix);
+        let name = services::service_name(&names.impact, prefix).expect("impact name");
+        let ps = services::open_publish_subscribe::<ImpactResult>(&node, &name, im)
             .expect("impact service");
-        let ev = node
-            .service_builder(&name)
-            .event()
-            .max_notifiers(im.max_publishers)
-            .max_listeners(im.max_subscribers)
-            .max_nodes(im.max_nodes)
-            .open_or_create()
-            .expect("impact event");
+        let ev = services::open_event(&node, &name, im).expect("impact event");
         Results {
             subscriber: ps.subscriber_builder().create().expect("subscriber"),
             listener: ev.listener_builder().create().expect("listener"),
