@@ -5,12 +5,16 @@
 //! touchdowns, answering each with exactly one result followed by a notification. Events are
 //! consumed before samples so that an event whose sample is still on its way is never
 //! swallowed: that sample's own event (sent after it) wakes the loop again, and the tick
-//! drains anything left in any case. With `spin` > 0 the loop busy-polls that long for the
-//! next touchdown after a batch before going back to sleep; when idle it never spins.
+//! drains anything left in any case. Across the zenoh tunnel an event can arrive just before
+//! its sample; a wake-up by an event that finds no touchdown is followed by short re-checks
+//! (`footstrike_client::recheck`, 50 us doubling to 25.6 ms) rather than a sleep until the
+//! tick. With `spin` > 0 the loop busy-polls that long for the next touchdown after a batch
+//! before going back to sleep; when idle it never spins.
 
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use footstrike_client::recheck::Recheck;
 use footstrike_msgs::TouchdownState;
 use iceoryx2::node::Node;
 use iceoryx2::prelude::{
@@ -201,17 +205,23 @@ impl Daemon {
         let mut next_cleanup = start + config.cleanup_interval;
         let mut logged = worker.stats.clone();
         let mut publisher_limit = PublisherLimit::default();
+        let mut recheck = Recheck::new();
         while !shutdown.requested() {
             let mut ticked = false;
-            let outcome = waitset.wait_and_process_once(|id| {
-                if id.has_event_from(&tick_guard) {
-                    ticked = true;
-                }
-                // Touchdown events (and anything else) are handled below: whatever woke
-                // us, the buffer is drained.
-                let _ = id.has_event_from(&touchdown_guard);
-                CallbackProgression::Continue
-            });
+            let mut by_event = false;
+            let outcome = waitset.wait_and_process_once_with_timeout(
+                |id| {
+                    if id.has_event_from(&tick_guard) {
+                        ticked = true;
+                    }
+                    // Whatever woke us, the buffer is drained below.
+                    if id.has_event_from(&touchdown_guard) {
+                        by_event = true;
+                    }
+                    CallbackProgression::Continue
+                },
+                recheck.cap(Duration::MAX),
+            );
             match outcome {
                 Ok(WaitSetRunResult::TerminationRequest) => {
                     shutdown.set_signalled();
@@ -223,7 +233,8 @@ impl Daemon {
                 Ok(_) => {}
                 Err(e) => return Err(PortError::new("the WaitSet failed", e).into()),
             }
-            worker.serve_available(&mut shutdown);
+            let answered = worker.serve_available(&mut shutdown);
+            recheck.record(by_event, answered > 0);
             if ticked {
                 publisher_limit.check(&ports, &config);
                 let now = Instant::now();
@@ -279,30 +290,37 @@ struct Worker<'a> {
 impl Worker<'_> {
     /// Consumes the pending wake-up events, then answers everything available until the buffer
     /// is empty, and with `spin` > 0 keeps answering a steady stream by busy-polling, or until
-    /// a stop is requested between batches.
+    /// a stop is requested between batches. Returns how many touchdowns it answered.
     ///
     /// Events are consumed once, before the first receive, never inside the spin: a touchdown
     /// that arrives while spinning leaves its event pending, so the WaitSet wakes at once
     /// and the next pass picks up anything left. Consuming events per touchdown costs two
     /// syscalls on the critical path and makes every client notification a real `sendto`
     /// (docs/performance.md measured 2.9x the bare echo's busy-poll round trip with it).
-    fn serve_available(&mut self, shutdown: &mut Shutdown) {
+    fn serve_available(&mut self, shutdown: &mut Shutdown) -> usize {
         let batch = self.config.touchdown_limits.subscriber_buffer.max(1);
         self.consume_events();
-        while self.drain(batch) == batch {
+        let mut answered = 0;
+        loop {
+            let n = self.drain(batch);
+            answered += n;
+            if n < batch {
+                break;
+            }
             if shutdown.requested() {
-                return;
+                return answered;
             }
         }
         if self.config.spin.is_zero() {
-            return;
+            return answered;
         }
         while self.spin_for_next() {
             if shutdown.requested() {
-                return;
+                return answered;
             }
-            self.drain(batch);
+            answered += self.drain(batch);
         }
+        answered
     }
 
     /// Busy-polls for a touchdown for at most `spin`; true when one is available.

@@ -16,6 +16,7 @@ use iceoryx2::prelude::*;
 
 use crate::error::ClientError;
 use crate::pending::{Match, Pending, Ticket};
+use crate::recheck::Recheck;
 use crate::services;
 
 /// Sequence numbers of readiness probes start here, far above any touchdown's.
@@ -201,6 +202,8 @@ impl ClientBuilder {
             next_reconnect_probe: Instant::now(),
             probe_nonce: 0,
             stats: ClientStats::default(),
+            recheck: Recheck::new(),
+            last_wait_by_event: None,
             publisher,
             notifier,
             subscriber,
@@ -220,7 +223,9 @@ impl ClientBuilder {
 /// that opened it. Open one client per thread.
 ///
 /// Waiting ([`Client::recv_timeout`], [`Client::evaluate`], [`Client::wait_ready`]) sleeps on
-/// the result event and is bounded by its timeout; nothing busy-spins.
+/// the result event and is bounded by its timeout; nothing busy-spins. An event that finds no
+/// result (across the zenoh tunnel an event can overtake its sample) is followed by short
+/// re-checks ([`crate::recheck`]) instead of a sleep until the timeout.
 pub struct Client {
     prefix: String,
     source: SourceId,
@@ -238,6 +243,11 @@ pub struct Client {
     /// Nonce of the current readiness probe, in its `capture_time_ns`.
     probe_nonce: u64,
     stats: ClientStats,
+    /// Re-checks after a result event that came before its sample (across the tunnel).
+    recheck: Recheck,
+    /// Set by [`Client::wait_event`]: whether that wait was ended by an event; taken by the
+    /// next [`Client::poll`], which records what it found in `recheck`.
+    last_wait_by_event: Option<bool>,
     publisher: Publisher<ipc::Service, TouchdownState, ()>,
     notifier: Notifier<ipc::Service>,
     subscriber: Subscriber<ipc::Service, ImpactResult, ()>,
@@ -541,13 +551,18 @@ impl Client {
     /// returns how many replies were queued.
     fn poll(&mut self) -> Result<usize, ClientError> {
         let before = self.queue.len();
+        let mut received = 0;
         for _ in 0..MAX_DRAIN {
             let result = match self.subscriber.receive() {
                 Ok(Some(sample)) => *sample.payload(),
                 Ok(None) => break,
                 Err(e) => return Err(ClientError::ipc("receiving a result", e)),
             };
+            received += 1;
             self.classify(result);
+        }
+        if let Some(by_event) = self.last_wait_by_event.take() {
+            self.recheck.record(by_event, received > 0);
         }
         Ok(self.queue.len() - before)
     }
@@ -594,12 +609,15 @@ impl Client {
         }
     }
 
-    /// Sleeps until the daemon signals a result or `timeout` passes.
-    fn wait_event(&self, timeout: Duration) -> Result<(), ClientError> {
+    /// Sleeps until the daemon signals a result or `timeout` passes, or only until the next
+    /// re-check when the last event brought no result ([`Recheck`]).
+    fn wait_event(&mut self, timeout: Duration) -> Result<(), ClientError> {
+        let mut by_event = false;
         self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| ClientError::ipc("waiting for a result", e))
+            .timed_wait(|_| by_event = true, self.recheck.cap(timeout))
+            .map_err(|e| ClientError::ipc("waiting for a result", e))?;
+        self.last_wait_by_event = Some(by_event);
+        Ok(())
     }
 }
 

@@ -38,6 +38,7 @@
 mod client;
 mod error;
 pub mod pending;
+pub mod recheck;
 pub mod services;
 
 pub use client::{Client, ClientBuilder, ClientStats, Reply};

@@ -1,0 +1,121 @@
+//! Re-checking for data after a wake-up that found none.
+//!
+//! iceoryx2 carries a sample and the event that announces it on two services. On one host the
+//! sender publishes before it notifies, so a woken receiver always finds the sample. Across
+//! hosts (the zenoh tunnel, `deploy/README.md` section 4) the two travel on separate channels
+//! and the receiving tunnel can ingest the event a moment before the sample: the receiver
+//! wakes, finds nothing, and, sleeping on events alone, would sleep until its timeout while
+//! the sample sits in its buffer. Measured with `deploy/tunnel/trial.sh`: one touchdown at a
+//! time took 0.32 s per round trip, most of it `footstrike send` sleeping out such waits.
+//!
+//! [`Recheck`] bounds that sleep. After an event that brought no data, the next waits are
+//! capped at [`Recheck::FIRST`], then twice that, and so on up to [`Recheck::LAST`] (about
+//! 51 ms in all over 10 waits); then waiting on events alone (and any periodic tick) resumes.
+//! Data found ends the re-checks at once. On one host the re-checks cost a few extra
+//! wake-ups after an event whose sample an earlier receive already took, and nothing
+//! while data flows.
+
+use std::time::Duration;
+
+/// The state of the re-checks after an empty wake-up (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Recheck {
+    /// Cap of the next wait; `None` when no re-check is due.
+    next: Option<Duration>,
+}
+
+impl Recheck {
+    /// The first re-check comes this long after the empty wake-up.
+    pub const FIRST: Duration = Duration::from_micros(50);
+    /// The last and longest re-check interval (`FIRST * 2^9`).
+    pub const LAST: Duration = Duration::from_micros(25_600);
+
+    /// No re-check due.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Records what one wake-up found: whether an event woke the receiver (`by_event`; a
+    /// timeout or a periodic tick otherwise) and whether any data was received after it.
+    ///
+    /// Data ends the re-checks; an event without data starts them at [`Recheck::FIRST`]; a
+    /// wake-up without event and data doubles the interval, and ends the re-checks after
+    /// [`Recheck::LAST`].
+    pub fn record(&mut self, by_event: bool, found: bool) {
+        self.next = if found {
+            None
+        } else if by_event {
+            Some(Self::FIRST)
+        } else {
+            self.next
+                .map(|d| d * 2)
+                .filter(|&doubled| doubled <= Self::LAST)
+        };
+    }
+
+    /// The cap for the next wait, if a re-check is due.
+    pub fn pending(&self) -> Option<Duration> {
+        self.next
+    }
+
+    /// `timeout`, shortened to the pending re-check if there is one.
+    pub fn cap(&self, timeout: Duration) -> Duration {
+        self.next.map_or(timeout, |d| d.min(timeout))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LONG: Duration = Duration::from_secs(3);
+
+    #[test]
+    fn no_recheck_until_an_event_brings_nothing() {
+        let mut r = Recheck::new();
+        assert_eq!(r.cap(LONG), LONG);
+        r.record(false, false); // a tick that found nothing
+        assert_eq!(r.pending(), None);
+        r.record(true, true); // an event with its data
+        assert_eq!(r.pending(), None);
+        r.record(true, false); // an event whose data has not arrived yet
+        assert_eq!(r.pending(), Some(Recheck::FIRST));
+        assert_eq!(r.cap(LONG), Recheck::FIRST);
+        assert_eq!(r.cap(Duration::from_micros(10)), Duration::from_micros(10));
+    }
+
+    #[test]
+    fn empty_rechecks_back_off_to_the_last_interval_then_stop() {
+        let mut r = Recheck::new();
+        r.record(true, false);
+        let mut caps = vec![r.cap(LONG)];
+        loop {
+            r.record(false, false);
+            match r.pending() {
+                Some(d) => caps.push(d),
+                None => break,
+            }
+        }
+        let expected: Vec<Duration> = (0..10).map(|k| Recheck::FIRST * (1 << k)).collect();
+        assert_eq!(caps, expected);
+        assert_eq!(*caps.last().unwrap(), Recheck::LAST);
+        let total: Duration = caps.iter().sum();
+        assert!(total > Duration::from_millis(50) && total < Duration::from_millis(52));
+        assert_eq!(r.cap(LONG), LONG);
+    }
+
+    #[test]
+    fn data_ends_the_rechecks_and_a_new_empty_event_restarts_them() {
+        let mut r = Recheck::new();
+        r.record(true, false);
+        r.record(false, false);
+        r.record(false, false);
+        assert_eq!(r.pending(), Some(Recheck::FIRST * 4));
+        r.record(false, true);
+        assert_eq!(r.pending(), None);
+        r.record(true, false);
+        r.record(false, false);
+        r.record(true, false);
+        assert_eq!(r.pending(), Some(Recheck::FIRST));
+    }
+}

@@ -1,0 +1,140 @@
+//! An event that arrives before its sample, as across the zenoh tunnel (`deploy/README.md`
+//! section 4, `deploy/tunnel/trial.sh`): neither the daemon nor the client may sleep until a
+//! timeout or tick with the sample already in its buffer (`footstrike_client::recheck`).
+//!
+//! Both tests reproduce the tunnel's order on one host: notify first, publish the sample a
+//! few milliseconds later without a further notification.
+
+mod daemon_support;
+
+use std::sync::mpsc;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use daemon_support::{RawClient, is_pong, source, touchdown, unique_prefix};
+use footstrike::service::ports::DaemonPorts;
+use footstrike::service::{Daemon, DaemonConfig};
+use footstrike_client::Client;
+use footstrike_msgs::service::ServiceLimits;
+use footstrike_msgs::{PING_BODY_ID, ServiceNames, StatusCode};
+use iceoryx2::prelude::*;
+
+/// How long after its event the sample is published.
+const SAMPLE_DELAY: Duration = Duration::from_millis(3);
+/// A late sample must be found well within this. Without re-checks the daemon waits for its
+/// housekeeping tick (up to 1 s) and the client for its timeout (3 s).
+const PROMPT: Duration = Duration::from_millis(150);
+const ROUNDS: u64 = 5;
+
+#[test]
+fn the_daemon_answers_a_touchdown_whose_event_came_first_without_waiting_for_its_tick() {
+    let prefix = unique_prefix("event-first-daemon");
+    // Housekeeping as rare as the configuration allows: only the 1 s tick remains.
+    let mut config = DaemonConfig::with_prefix(&prefix);
+    config.stats_interval = Duration::from_secs(3600);
+    config.cleanup_interval = Duration::from_secs(3600);
+    let daemon = Daemon::spawn(config).expect("daemon starts");
+    let src = source(41);
+    let client = RawClient::connect(&prefix);
+    assert!(client.ping(src, Duration::from_secs(10)), "no pong");
+
+    let mut latencies = Vec::new();
+    for sequence in 0..ROUNDS {
+        // Let the daemon settle into its sleep (and any re-checks of an earlier round end).
+        thread::sleep(Duration::from_millis(120));
+        let t = touchdown(src, sequence);
+        client.notifier.notify().expect("notify");
+        thread::sleep(SAMPLE_DELAY);
+        client.publisher.send_copy(t).expect("publish");
+        let published = Instant::now();
+        let mut got = None;
+        while got.is_none() && published.elapsed() < Duration::from_secs(3) {
+            let mut results = Vec::new();
+            client.drain(&mut results);
+            got = results
+                .into_iter()
+                .find(|r| !is_pong(r) && r.source == src && r.sequence == sequence);
+            thread::sleep(Duration::from_micros(200));
+        }
+        let latency = published.elapsed();
+        let r = got.unwrap_or_else(|| panic!("touchdown {sequence} never answered"));
+        assert_eq!(r.status_code(), Some(StatusCode::Ok), "{r:?}");
+        latencies.push(latency);
+    }
+    daemon.stop().expect("daemon stops");
+    assert!(
+        latencies.iter().all(|&l| l < PROMPT),
+        "answers after an early event took {latencies:?}"
+    );
+}
+
+/// A daemon stand-in that answers readiness probes normally (publish, then notify) and
+/// touchdowns in the tunnel's order (notify, then publish `SAMPLE_DELAY` later).
+fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Receiver<()>) {
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .expect("node");
+    let ports = DaemonPorts::open(
+        &node,
+        &ServiceNames::new(&prefix),
+        &ServiceLimits::TOUCHDOWN,
+        &ServiceLimits::IMPACT,
+        Duration::from_millis(100),
+    )
+    .expect("ports");
+    ready.send(()).expect("test alive");
+    // The daemon's own answers: `Pong` for a probe, the model's result for a touchdown.
+    let bodies = DaemonConfig::with_prefix(&prefix).bodies;
+    while stop.try_recv().is_err() {
+        let _ = ports
+            .touchdown_listener
+            .timed_wait(|_| {}, Duration::from_millis(5));
+        while let Some(sample) = ports.touchdown_subscriber.receive().expect("receive") {
+            let state = *sample.payload();
+            let (result, _) = bodies.answer(&state, 0);
+            if state.body_id == PING_BODY_ID {
+                ports.impact_publisher.send_copy(result).expect("pong");
+                ports.impact_notifier.notify().expect("notify");
+            } else {
+                ports.impact_notifier.notify().expect("notify");
+                thread::sleep(SAMPLE_DELAY);
+                ports.impact_publisher.send_copy(result).expect("result");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_client_takes_a_result_whose_event_came_first_without_waiting_for_its_timeout() {
+    let prefix = unique_prefix("event-first-client");
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let (stop_tx, stop_rx) = mpsc::channel();
+    let stand_in = {
+        let prefix = prefix.clone();
+        thread::spawn(move || event_first_daemon(prefix, ready_tx, stop_rx))
+    };
+    ready_rx.recv().expect("stand-in started");
+    let mut client = Client::builder(&prefix)
+        .source(source(42))
+        .connect()
+        .expect("connect");
+
+    let timeout = Duration::from_secs(3);
+    let mut latencies = Vec::new();
+    for sequence in 0..ROUNDS {
+        let start = Instant::now();
+        let r = client
+            .evaluate(touchdown(source(42), sequence), timeout)
+            .expect("a result before the timeout");
+        latencies.push(start.elapsed());
+        assert_eq!(r.status_code(), Some(StatusCode::Ok), "{r:?}");
+        assert_eq!(r.sequence, client.next_sequence() - 1);
+    }
+    stop_tx.send(()).expect("stand-in alive");
+    stand_in.join().expect("stand-in ran");
+    assert!(
+        latencies.iter().all(|&l| l < PROMPT),
+        "round trips with early events took {latencies:?}"
+    );
+}
