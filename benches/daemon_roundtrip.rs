@@ -450,7 +450,7 @@ fn echo_loop(
                 Some(sample) => {
                     reply(&sample)?;
                     answered += 1;
-                    if answered % drain_every == 0 {
+                    if answered.is_multiple_of(drain_every) {
                         ports.drain()?;
                     }
                 }
@@ -606,7 +606,7 @@ impl Client {
             }
             std::hint::spin_loop();
             spins = spins.wrapping_add(1);
-            if spins % 4096 == 0 {
+            if spins.is_multiple_of(4096) {
                 let t = *started.get_or_insert_with(Instant::now);
                 if t.elapsed() > ANSWER_TIMEOUT {
                     return Err(format!("no result for touchdown {sequence}").into());
@@ -654,7 +654,7 @@ impl Client {
             if i >= settings.warmup {
                 out.push(dt.as_nanos() as u64);
             }
-            if wake == Wake::Busy && self.received.get() % DRAIN_EVERY == 0 {
+            if wake == Wake::Busy && self.received.get().is_multiple_of(DRAIN_EVERY) {
                 self.ports.drain()?;
             }
         }
@@ -689,7 +689,7 @@ impl Client {
             } else {
                 std::hint::spin_loop();
                 idle_polls = idle_polls.wrapping_add(1);
-                if idle_polls % 4096 == 0 {
+                if idle_polls.is_multiple_of(4096) {
                     let t = *stalled_since.get_or_insert_with(Instant::now);
                     if t.elapsed() > ANSWER_TIMEOUT {
                         return Err(format!("throughput stalled at {received}/{n}").into());

@@ -455,7 +455,7 @@ fn main() -> BenchResult<()> {
             let now_ns = t0.elapsed().as_nanos() as u64;
             tally.on_result(&r, source, &sent_ns, now_ns);
             got = true;
-            if tally.received % DRAIN_EVERY == 0 {
+            if tally.received.is_multiple_of(DRAIN_EVERY) {
                 ports.drain()?;
             }
         }

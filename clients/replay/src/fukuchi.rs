@@ -51,7 +51,7 @@ pub fn parse_fukuchi_markers(
             "expected the header to start with \"Time\"",
         ));
     }
-    if (cols.len() - 1) % 3 != 0 {
+    if !(cols.len() - 1).is_multiple_of(3) {
         return Err(ReadError::line(
             file,
             1,
