@@ -114,10 +114,62 @@ impl fmt::Display for ClientError {
                 footstrike_msgs::PING_BODY_ID
             ),
             ClientError::Ipc { action, message } => {
-                write!(f, "iceoryx2 failure while {action}: {message}")
+                write!(f, "iceoryx2 failure while {action}: {message}")?;
+                match ipc_hint(action, message) {
+                    Some(hint) => write!(f, " ({hint})"),
+                    None => Ok(()),
+                }
             }
         }
     }
 }
 
 impl std::error::Error for ClientError {}
+
+/// What the iceoryx2 failures a misdeployed client meets most often mean
+/// (`deploy/README.md`, sections 3 and 5).
+fn ipc_hint(action: &str, message: &str) -> Option<&'static str> {
+    if message.contains("HangsInCreation") {
+        // The service's files are under the shared root path, its segments are not in this
+        // process's /dev/shm: a daemon in a container with a private IPC namespace.
+        Some(
+            "the service exists under the iceoryx2 root path but its shared memory is not \
+             visible here: the daemon and this client must share /dev/shm (containers: \
+             --ipc=host, or --ipc=container:<daemon>)",
+        )
+    } else if action == "creating the node" && message.contains("InternalError") {
+        // The root path (0750) belongs to another user.
+        Some(
+            "can this user write the iceoryx2 root path? Only the daemon's user can talk to \
+             it (iceoryx2 segments are owner-only), and daemon and client must use the same \
+             iceoryx2 config",
+        )
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_private_dev_shm_and_a_foreign_root_path_get_a_hint() {
+        let shm = ClientError::ipc(
+            "opening a publish-subscribe service",
+            "PublishSubscribeOpenError(HangsInCreation)",
+        )
+        .to_string();
+        assert!(shm.starts_with("iceoryx2 failure while opening a publish-subscribe service: "));
+        assert!(shm.contains("must share /dev/shm"), "{shm}");
+
+        let node = ClientError::ipc("creating the node", "InternalError").to_string();
+        assert!(node.contains("Only the daemon's user"), "{node}");
+
+        let other = ClientError::ipc("receiving a result", "ConnectionCorrupted").to_string();
+        assert_eq!(
+            other,
+            "iceoryx2 failure while receiving a result: ConnectionCorrupted"
+        );
+    }
+}
