@@ -153,20 +153,31 @@ fn ipc_hint(action: &str, message: &str) -> Option<&'static str> {
 mod tests {
     use super::*;
 
+    /// An iceoryx2 error as `Debug` prints it.
+    fn ipc(action: &'static str, message: &str) -> String {
+        ClientError::Ipc {
+            action,
+            message: message.to_owned(),
+        }
+        .to_string()
+    }
+
     #[test]
     fn a_private_dev_shm_and_a_foreign_root_path_get_a_hint() {
-        let shm = ClientError::ipc(
+        let shm = ipc(
             "opening a publish-subscribe service",
             "PublishSubscribeOpenError(HangsInCreation)",
-        )
-        .to_string();
-        assert!(shm.starts_with("iceoryx2 failure while opening a publish-subscribe service: "));
+        );
+        assert!(shm.starts_with(
+            "iceoryx2 failure while opening a publish-subscribe service: \
+             PublishSubscribeOpenError(HangsInCreation) ("
+        ));
         assert!(shm.contains("must share /dev/shm"), "{shm}");
 
-        let node = ClientError::ipc("creating the node", "InternalError").to_string();
+        let node = ipc("creating the node", "InternalError");
         assert!(node.contains("Only the daemon's user"), "{node}");
 
-        let other = ClientError::ipc("receiving a result", "ConnectionCorrupted").to_string();
+        let other = ipc("receiving a result", "ConnectionCorrupted");
         assert_eq!(
             other,
             "iceoryx2 failure while receiving a result: ConnectionCorrupted"
