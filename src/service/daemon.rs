@@ -17,9 +17,11 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use footstrike_client::recheck::Recheck;
 use footstrike_msgs::TouchdownState;
 use iceoryx2::node::Node;
+use iceoryx2::port::ReceiveError;
 use iceoryx2::prelude::{
     CallbackProgression, NodeBuilder, NodeName, PortFactory, SignalHandlingMode, WaitSetBuilder,
 };
+use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
 
 use super::bodies::Answered;
@@ -199,6 +201,7 @@ impl Daemon {
             config: &config,
             ports: &ports,
             stats: &mut stats,
+            round: Vec::with_capacity(config.touchdown_limits.subscriber_buffer.max(1)),
         };
         let start = Instant::now();
         let mut next_stats = start + config.stats_interval;
@@ -285,6 +288,8 @@ struct Worker<'a> {
     config: &'a DaemonConfig,
     ports: &'a DaemonPorts,
     stats: &'a mut Stats,
+    /// The samples of the current round of [`Worker::drain`] (empty between rounds).
+    round: Vec<Sample<Ipc, TouchdownState, ()>>,
 }
 
 impl Worker<'_> {
@@ -345,19 +350,39 @@ impl Worker<'_> {
     }
 
     /// Answers up to `limit` available touchdowns; returns how many it answered.
+    ///
+    /// In rounds, fairly across publishers: iceoryx2's `receive` always takes from the first
+    /// publisher connection that has data, so a publisher that keeps its queue full would be
+    /// served alone while a paced pipeline behind it waits (`tests/reliability_flood.rs`
+    /// measured p99 0.3 s). A connection from which the subscriber holds
+    /// `subscriber_max_borrowed_samples` samples is skipped, though: a round receives and
+    /// holds samples until every connection with data is at that limit (`ExceedsMaxBorrows`)
+    /// or none has data, then answers them in the order received and releases them. Each
+    /// publisher thus gets at most that many touchdowns (2) answered per round.
     fn drain(&mut self, limit: usize) -> usize {
         let mut n = 0;
         while n < limit {
-            let state: TouchdownState = match self.ports.touchdown_subscriber.receive() {
-                Ok(Some(sample)) => *sample.payload(),
-                Ok(None) => break,
-                Err(e) => {
-                    tracing::warn!(error = ?e, "receiving a touchdown failed");
-                    break;
+            while n + self.round.len() < limit {
+                match self.ports.touchdown_subscriber.receive() {
+                    Ok(Some(sample)) => self.round.push(sample),
+                    Ok(None) | Err(ReceiveError::ExceedsMaxBorrows) => break,
+                    Err(e) => {
+                        tracing::warn!(error = ?e, "receiving a touchdown failed");
+                        break;
+                    }
                 }
-            };
-            self.answer(&state);
-            n += 1;
+            }
+            if self.round.is_empty() {
+                break;
+            }
+            let mut round = std::mem::take(&mut self.round);
+            for sample in round.drain(..) {
+                let state: TouchdownState = *sample.payload();
+                drop(sample);
+                self.answer(&state);
+                n += 1;
+            }
+            self.round = round;
         }
         n
     }
