@@ -28,10 +28,13 @@
 //!
 //! Only same-run ratios count: on the 2-core VM the absolute figures follow the machine's load.
 
+#[path = "support/child_daemon.rs"]
+mod child_daemon;
+use child_daemon::ChildDaemon;
+
 use std::cell::Cell;
 use std::error::Error;
 use std::fmt::Debug;
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::mpsc;
@@ -702,100 +705,6 @@ impl Client {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The daemon as a child process
-
-struct Daemon {
-    child: Child,
-    log: std::path::PathBuf,
-}
-
-impl Daemon {
-    /// Starts `footstrike serve --prefix <prefix> <extra>`; its log goes to a temporary file.
-    fn start(prefix: &str, extra: &[&str]) -> BenchResult<Self> {
-        let log = std::env::temp_dir().join(format!("{prefix}.log"));
-        let file = std::fs::File::create(&log)?;
-        let exe = env!("CARGO_BIN_EXE_footstrike");
-        let mut command = match Pin::from_env().server_cpu() {
-            Some(cpu) => {
-                let mut c = Command::new("taskset");
-                c.arg("-c").arg(cpu.to_string()).arg(exe);
-                c
-            }
-            None => Command::new(exe),
-        };
-        let child = command
-            .arg("serve")
-            .arg("--prefix")
-            .arg(prefix)
-            .args(extra)
-            .stdin(Stdio::null())
-            .stdout(file.try_clone()?)
-            .stderr(file)
-            .spawn()?;
-        Ok(Daemon { child, log })
-    }
-
-    fn pid(&self) -> u32 {
-        self.child.id()
-    }
-
-    /// CPU time used so far (all threads) in ns, and voluntary context switches (wake-ups).
-    fn cpu(&self) -> BenchResult<(u64, u64)> {
-        let mut ns = 0u64;
-        let mut switches = 0u64;
-        for task in std::fs::read_dir(format!("/proc/{}/task", self.pid()))? {
-            let dir = task?.path();
-            let sched = std::fs::read_to_string(dir.join("schedstat"))?;
-            ns += sched
-                .split_whitespace()
-                .next()
-                .ok_or("empty schedstat")?
-                .parse::<u64>()?;
-            let status = std::fs::read_to_string(dir.join("status"))?;
-            for line in status.lines() {
-                if let Some(v) = line.strip_prefix("voluntary_ctxt_switches:") {
-                    switches += v.trim().parse::<u64>()?;
-                }
-            }
-        }
-        Ok((ns, switches))
-    }
-
-    /// SIGTERM, then waits for the exit (SIGKILL after 5 s).
-    fn stop(mut self) -> BenchResult<String> {
-        Command::new("kill")
-            .arg("-TERM")
-            .arg(self.pid().to_string())
-            .status()?;
-        let deadline = Instant::now() + Duration::from_secs(5);
-        loop {
-            if let Some(status) = self.child.try_wait()? {
-                return Ok(format!("{status}"));
-            }
-            if Instant::now() > deadline {
-                self.child.kill()?;
-                self.child.wait()?;
-                return Err(format!(
-                    "daemon ignored SIGTERM for 5 s (log: {})",
-                    self.log.display()
-                )
-                .into());
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
 // Statistics and report
 
 #[derive(Debug, Clone, Copy)]
@@ -921,7 +830,7 @@ fn spin_us() -> u64 {
 /// What answers a target's client.
 enum Server {
     Echo(EchoServer),
-    Daemon(Daemon),
+    Daemon(ChildDaemon),
 }
 
 /// One server with a connected client.
@@ -950,9 +859,13 @@ impl Target {
 
     fn daemon(spin_us: u64) -> BenchResult<Self> {
         let prefix = unique_prefix(&format!("daemon-spin{spin_us}"));
-        let daemon = Daemon::start(&prefix, &["--spin-us", &spin_us.to_string()])?;
+        let daemon = ChildDaemon::start(
+            &prefix,
+            &["--spin-us", &spin_us.to_string()],
+            Pin::from_env().server_cpu(),
+        )?;
         let client = Client::connect(&prefix)
-            .map_err(|e| format!("{e} (daemon log: {})", daemon.log.display()))?;
+            .map_err(|e| format!("{e} (daemon log: {})", daemon.log().display()))?;
         let label = if spin_us == 0 {
             "daemon (no spin)".into()
         } else {
@@ -991,7 +904,7 @@ impl Target {
                 format!("{label}: {checked} results checked, {} answered", e.stop()?)
             }
             Server::Daemon(d) => {
-                let log = d.log.clone();
+                let log = d.log().to_path_buf();
                 format!(
                     "{label}: {checked} results checked; stopped on SIGTERM: {}; log {}",
                     d.stop()?,
@@ -1028,20 +941,24 @@ impl Measured for Target {
 /// a bounded window for throughput.
 struct LibTarget {
     label: String,
-    daemon: Daemon,
+    daemon: ChildDaemon,
     client: std::cell::RefCell<footstrike_client::Client>,
 }
 
 impl LibTarget {
     fn start(spin_us: u64, window: u64) -> BenchResult<Self> {
         let prefix = unique_prefix(&format!("lib-spin{spin_us}"));
-        let daemon = Daemon::start(&prefix, &["--spin-us", &spin_us.to_string()])?;
+        let daemon = ChildDaemon::start(
+            &prefix,
+            &["--spin-us", &spin_us.to_string()],
+            Pin::from_env().server_cpu(),
+        )?;
         let client = footstrike_client::Client::builder(&prefix)
             .source(SourceId::new(8, 1, Foot::Right))
             .max_in_flight(window as usize)
             .ready_timeout(Duration::from_secs(20))
             .connect()
-            .map_err(|e| format!("{e} (daemon log: {})", daemon.log.display()))?;
+            .map_err(|e| format!("{e} (daemon log: {})", daemon.log().display()))?;
         let label = if spin_us == 0 {
             "footstrike-client, daemon (no spin)".into()
         } else {
@@ -1067,7 +984,7 @@ impl LibTarget {
     fn finish(self) -> BenchResult<String> {
         let stats = self.client.borrow().stats();
         drop(self.client);
-        let log = self.daemon.log.clone();
+        let log = self.daemon.log().to_path_buf();
         Ok(format!(
             "{}: {} results, {} lost, {} late; stopped on SIGTERM: {}; log {}",
             self.label,
@@ -1278,7 +1195,7 @@ fn main() -> BenchResult<()> {
     let daemon_spin = Target::daemon(spin)?;
     let lib = LibTarget::start(0, settings.window)?;
     let lib_spin = LibTarget::start(spin, settings.window)?;
-    let mut daemons: Vec<(String, &Daemon)> = Vec::new();
+    let mut daemons: Vec<(String, &ChildDaemon)> = Vec::new();
     for d in [&daemon, &daemon_spin] {
         if let Server::Daemon(p) = &d.server {
             daemons.push((d.label.clone(), p));

@@ -25,8 +25,11 @@
 //! neither side can block the other); a tick that would exceed it sends fewer and the
 //! shortfall is reported as "behind schedule" (the achieved rate then drops below the target).
 
+#[path = "support/child_daemon.rs"]
+mod child_daemon;
+use child_daemon::{ChildDaemon, Memory};
+
 use std::error::Error;
-use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use footstrike_client::services::{open_event, open_publish_subscribe, service_name};
@@ -111,109 +114,6 @@ impl Settings {
 
 // ---------------------------------------------------------------------------------------------
 // The daemon as a child process
-
-/// `footstrike serve` under a unique prefix, its log in a temporary file.
-struct Daemon {
-    child: Child,
-    log: std::path::PathBuf,
-}
-
-/// Memory of a process from `/proc/<pid>/status`, in kB.
-#[derive(Debug, Clone, Copy)]
-struct Memory {
-    rss_kb: u64,
-    hwm_kb: u64,
-    /// Part of VmRSS that is anonymous (heap, stacks).
-    anon_kb: u64,
-    /// Part of VmRSS that is shared memory (the iceoryx2 segments, as their pages get touched).
-    shmem_kb: u64,
-}
-
-impl Daemon {
-    fn start(prefix: &str, spin_us: u64) -> BenchResult<Self> {
-        let log = std::env::temp_dir().join(format!("{prefix}.log"));
-        let file = std::fs::File::create(&log)?;
-        let child = Command::new(env!("CARGO_BIN_EXE_footstrike"))
-            .arg("serve")
-            .arg("--prefix")
-            .arg(prefix)
-            .arg("--spin-us")
-            .arg(spin_us.to_string())
-            .stdin(Stdio::null())
-            .stdout(file.try_clone()?)
-            .stderr(file)
-            .spawn()?;
-        Ok(Daemon { child, log })
-    }
-
-    fn pid(&self) -> u32 {
-        self.child.id()
-    }
-
-    fn memory(&self) -> BenchResult<Memory> {
-        let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid()))?;
-        let field = |name: &str| -> BenchResult<u64> {
-            let line = status
-                .lines()
-                .find_map(|l| l.strip_prefix(name))
-                .ok_or_else(|| format!("no {name} in /proc/{}/status", self.pid()))?;
-            Ok(line.trim().trim_end_matches("kB").trim().parse()?)
-        };
-        Ok(Memory {
-            rss_kb: field("VmRSS:")?,
-            hwm_kb: field("VmHWM:")?,
-            anon_kb: field("RssAnon:")?,
-            shmem_kb: field("RssShmem:")?,
-        })
-    }
-
-    /// CPU time used so far by all threads, in ns.
-    fn cpu_ns(&self) -> BenchResult<u64> {
-        let mut ns = 0u64;
-        for task in std::fs::read_dir(format!("/proc/{}/task", self.pid()))? {
-            let sched = std::fs::read_to_string(task?.path().join("schedstat"))?;
-            ns += sched
-                .split_whitespace()
-                .next()
-                .ok_or("empty schedstat")?
-                .parse::<u64>()?;
-        }
-        Ok(ns)
-    }
-
-    /// SIGTERM, then waits for the exit (SIGKILL and an error after 5 s).
-    fn stop(mut self) -> BenchResult<ExitStatus> {
-        Command::new("kill")
-            .arg("-TERM")
-            .arg(self.pid().to_string())
-            .status()?;
-        let deadline = Instant::now() + Duration::from_secs(5);
-        loop {
-            if let Some(status) = self.child.try_wait()? {
-                return Ok(status);
-            }
-            if Instant::now() > deadline {
-                self.child.kill()?;
-                self.child.wait()?;
-                return Err(format!(
-                    "daemon ignored SIGTERM for 5 s (log: {})",
-                    self.log.display()
-                )
-                .into());
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
 
 // ---------------------------------------------------------------------------------------------
 // The client side: four ports with the daemon's QoS
@@ -378,8 +278,8 @@ fn main() -> BenchResult<()> {
     );
     println!("loadavg at start {}", loadavg());
 
-    let daemon = Daemon::start(&prefix, s.spin_us)?;
-    let log = daemon.log.clone();
+    let daemon = ChildDaemon::start(&prefix, &["--spin-us", &s.spin_us.to_string()], None)?;
+    let log = daemon.log().to_path_buf();
     let deadline = Instant::now() + Duration::from_secs(20);
     let ports = loop {
         match Ports::open(&prefix) {
@@ -421,7 +321,7 @@ fn main() -> BenchResult<()> {
     let mut memory: Vec<(f64, Memory)> = Vec::new();
     let tick_ns = s.tick.as_nanos() as u64;
     let rate = s.rate as u128;
-    let cpu0 = daemon.cpu_ns()?;
+    let cpu0 = daemon.cpu()?.0;
     let t0 = Instant::now();
     let mut next_tick = 0u64;
     let mut next_sample = 1u64;
@@ -479,7 +379,7 @@ fn main() -> BenchResult<()> {
     }
     let wall = t0.elapsed();
     let send_span = sent_ns.last().copied().unwrap_or(0) as f64 / 1e9;
-    let cpu1 = daemon.cpu_ns()?;
+    let cpu1 = daemon.cpu()?.0;
     let mem_end = daemon.memory()?;
     let load_end = loadavg();
 
