@@ -3,7 +3,8 @@
 //!
 //! The flooder publishes as fast as it can (blocking on the daemon's full buffer, as every
 //! footstrike publisher does) and reads its results; the paced pipeline sends one touchdown
-//! every 2 ms, as a capture pipeline would, and measures how long each takes to come back.
+//! every 2 ms, as a capture pipeline would, and measures how long each takes to come back:
+//! once polling with a raw client, once with the client library sleeping between results.
 
 mod daemon_support;
 
@@ -14,30 +15,22 @@ use std::time::{Duration, Instant};
 
 use daemon_support::{RawClient, is_pong, source, touchdown, unique_prefix};
 use footstrike::service::{Daemon, DaemonConfig};
+use footstrike_client::Client;
 use footstrike_msgs::StatusCode;
 
 const PACED: u64 = 200;
 const PACE: Duration = Duration::from_millis(2);
+/// The paced pipeline's p99 must stay below this. Measured with the fair rounds: 0.5-10 ms
+/// (both tests at once on 2 cores); before them: 299 ms.
+const P99_LIMIT: Duration = Duration::from_millis(100);
 
-#[test]
-fn a_flooding_publisher_does_not_starve_a_paced_one() {
-    let prefix = unique_prefix("flood");
-    let mut config = DaemonConfig::with_prefix(&prefix);
-    // Both clients read every result; let neither lose results to the slow-subscriber rule.
-    config.slow_subscriber_timeout = Duration::from_secs(10);
-    let daemon = Daemon::spawn(config).expect("daemon starts");
-
-    let stop = Arc::new(AtomicBool::new(false));
+/// A publisher on its own thread sending as fast as it can until `stop`, reading (and
+/// discarding) the results; returns once it floods, with the count of touchdowns it sent.
+fn start_flooder(prefix: &str, stop: Arc<AtomicBool>) -> (thread::JoinHandle<()>, Arc<AtomicU64>) {
     let flooded = Arc::new(AtomicU64::new(0));
     let flooding = Arc::new(AtomicBool::new(false));
-    // The flooder connects first, so its connection comes first in the daemon's subscriber.
-    let flooder = {
-        let (prefix, stop, flooded, flooding) = (
-            prefix.clone(),
-            stop.clone(),
-            flooded.clone(),
-            flooding.clone(),
-        );
+    let handle = {
+        let (prefix, flooded, flooding) = (prefix.to_owned(), flooded.clone(), flooding.clone());
         thread::spawn(move || {
             let src = source(900);
             let client = RawClient::connect(&prefix);
@@ -62,6 +55,27 @@ fn a_flooding_publisher_does_not_starve_a_paced_one() {
     while !flooding.load(Ordering::SeqCst) {
         thread::sleep(Duration::from_millis(1));
     }
+    (handle, flooded)
+}
+
+/// p50, p99 and max of `latencies`.
+fn percentiles(mut latencies: Vec<Duration>) -> (Duration, Duration, Duration) {
+    latencies.sort();
+    let n = latencies.len();
+    (latencies[n / 2], latencies[n * 99 / 100], latencies[n - 1])
+}
+
+#[test]
+fn a_flooding_publisher_does_not_starve_a_paced_one() {
+    let prefix = unique_prefix("flood");
+    let mut config = DaemonConfig::with_prefix(&prefix);
+    // Both clients read every result; let neither lose results to the slow-subscriber rule.
+    config.slow_subscriber_timeout = Duration::from_secs(10);
+    let daemon = Daemon::spawn(config).expect("daemon starts");
+
+    let stop = Arc::new(AtomicBool::new(false));
+    // The flooder connects first, so its connection comes first in the daemon's subscriber.
+    let (flooder, flooded) = start_flooder(&prefix, stop.clone());
 
     let src = source(901);
     let client = RawClient::connect(&prefix);
@@ -99,26 +113,74 @@ fn a_flooding_publisher_does_not_starve_a_paced_one() {
     flooder.join().expect("flooder ran");
     daemon.stop().expect("daemon stops");
 
-    latencies.sort();
-    let p50 = latencies[latencies.len() / 2];
-    let p99 = latencies[latencies.len() * 99 / 100];
-    let max = *latencies.last().unwrap();
+    let answered = latencies.len() as u64;
+    let (p50, p99, max) = percentiles(latencies);
     eprintln!(
-        "paced: {} of {PACED} answered, p50 {p50:?}, p99 {p99:?}, max {max:?}; \
-         flooder meanwhile {flood_rate:.0} touchdowns/s",
-        latencies.len()
+        "paced (raw, polling): {answered} of {PACED} answered, p50 {p50:?}, p99 {p99:?}, \
+         max {max:?}; flooder meanwhile {flood_rate:.0} touchdowns/s"
     );
-    assert_eq!(
-        latencies.len() as u64,
-        PACED,
-        "a paced touchdown was never answered"
+    assert_eq!(answered, PACED, "a paced touchdown was never answered");
+    assert!(
+        flood_rate > 10_000.0,
+        "the flooder did not flood ({flood_rate:.0}/s)"
+    );
+    assert!(
+        p99 < P99_LIMIT,
+        "the paced pipeline waited behind the flood: p50 {p50:?}, p99 {p99:?}, max {max:?}"
+    );
+}
+
+/// The same with the client library, which sleeps on the result event between results (as
+/// `footstrike send` and `footstrike-replay` do) and must read the flooder's results too
+/// (every client receives every result). The daemon's defaults apply (slow-subscriber
+/// timeout 100 ms).
+#[test]
+fn a_client_that_sleeps_between_results_is_served_beside_a_flood() {
+    let prefix = unique_prefix("flood-lib");
+    let daemon = Daemon::spawn(DaemonConfig::with_prefix(&prefix)).expect("daemon starts");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (flooder, flooded) = start_flooder(&prefix, stop.clone());
+
+    let src = source(902);
+    let mut client = Client::builder(&prefix)
+        .source(src)
+        .connect()
+        .expect("connect beside the flood");
+    let flood_start = flooded.load(Ordering::Relaxed);
+    let started = Instant::now();
+    let mut latencies = Vec::new();
+    let mut failures = Vec::new();
+    for sequence in 0..PACED {
+        let sent = Instant::now();
+        match client.evaluate(touchdown(src, sequence), Duration::from_secs(2)) {
+            Ok(r) if r.status_code() == Some(StatusCode::Ok) => latencies.push(sent.elapsed()),
+            other => failures.push((sequence, format!("{other:?}"))),
+        }
+        thread::sleep(PACE.saturating_sub(sent.elapsed()));
+    }
+    let elapsed = started.elapsed();
+    let flood_rate = (flooded.load(Ordering::Relaxed) - flood_start) as f64 / elapsed.as_secs_f64();
+    stop.store(true, Ordering::SeqCst);
+    flooder.join().expect("flooder ran");
+    let stats = daemon.stop().expect("daemon stops");
+
+    assert!(
+        failures.is_empty(),
+        "not answered beside the flood: {failures:?}"
+    );
+    let (p50, p99, max) = percentiles(latencies);
+    eprintln!(
+        "paced (client library, sleeping): {PACED} answered, p50 {p50:?}, p99 {p99:?}, \
+         max {max:?}; flooder meanwhile {flood_rate:.0} touchdowns/s; results dropped for \
+         slow subscribers {}",
+        stats.dropped
     );
     assert!(
         flood_rate > 10_000.0,
         "the flooder did not flood ({flood_rate:.0}/s)"
     );
     assert!(
-        p99 < Duration::from_millis(50),
-        "the paced pipeline waited behind the flood: p50 {p50:?}, p99 {p99:?}, max {max:?}"
+        p99 < P99_LIMIT,
+        "the sleeping client waited behind the flood: p50 {p50:?}, p99 {p99:?}, max {max:?}"
     );
 }
