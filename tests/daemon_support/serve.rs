@@ -1,7 +1,7 @@
 //! `footstrike serve` as a child process of a test.
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex};
@@ -19,7 +19,16 @@ pub struct Serve {
 
 impl Serve {
     pub fn start(args: &[&str]) -> Serve {
-        let mut child = Command::new(BIN)
+        Serve::start_in(None, args)
+    }
+
+    /// Starts it in the working directory `dir` (iceoryx2 reads `./config/iceoryx2.toml`).
+    pub fn start_in(dir: Option<&Path>, args: &[&str]) -> Serve {
+        let mut command = Command::new(BIN);
+        if let Some(dir) = dir {
+            command.current_dir(dir);
+        }
+        let mut child = command
             .arg("serve")
             .args(args)
             .env("RUST_LOG", "info")
