@@ -10,7 +10,8 @@
 # ("An arrival was dropped, the inbox is full"). Exit status 0 when every window up to
 # SAFE_WINDOW (default 32) delivered every result unchanged; larger windows are reported only.
 #
-# Needs: FOOTSTRIKE (default target/release/footstrike) and TUNNEL, the tunnel binary, e.g.
+# Needs python3 and bc, FOOTSTRIKE (default target/release/footstrike) and TUNNEL, the tunnel
+# binary, e.g.
 #   cargo install iceoryx2-integrations-zenoh-link-tunnel-cli --version 0.10.0 --locked \
 #       --root /opt/iox2-tunnel          # about 9 min on 2 cores, 30 MB binary
 #   TUNNEL=/opt/iox2-tunnel/bin/iox2-link-tunnel-zenoh deploy/tunnel/trial.sh
