@@ -12,7 +12,9 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe;
 
 use crate::error::ClientError;
 use crate::pending::{Match, Pending, Ticket};
@@ -85,6 +87,7 @@ pub struct ClientBuilder {
     source: Option<SourceId>,
     ready_timeout: Duration,
     max_in_flight: usize,
+    stall_timeout: Duration,
 }
 
 impl ClientBuilder {
@@ -95,6 +98,8 @@ impl ClientBuilder {
     /// Largest allowed [`ClientBuilder::max_in_flight`]: half the result buffer, so that the
     /// client's own results always fit in its buffer and the daemon never waits on it.
     pub const MAX_IN_FLIGHT_LIMIT: usize = ServiceLimits::IMPACT.subscriber_buffer / 2;
+    /// Default [`ClientBuilder::stall_timeout`].
+    pub const DEFAULT_STALL_TIMEOUT: Duration = Duration::from_secs(5);
 
     /// A builder for the daemon serving `prefix` (e.g.
     /// [`DEFAULT_PREFIX`](footstrike_msgs::service::DEFAULT_PREFIX)).
@@ -104,6 +109,7 @@ impl ClientBuilder {
             source: None,
             ready_timeout: Self::DEFAULT_READY_TIMEOUT,
             max_in_flight: Self::DEFAULT_MAX_IN_FLIGHT,
+            stall_timeout: Self::DEFAULT_STALL_TIMEOUT,
         }
     }
 
@@ -126,6 +132,18 @@ impl ClientBuilder {
     /// Default 256.
     pub fn max_in_flight(mut self, n: usize) -> Self {
         self.max_in_flight = n.clamp(1, Self::MAX_IN_FLIGHT_LIMIT);
+        self
+    }
+
+    /// How long a publish waits while the daemon's touchdown buffer is full before it gives
+    /// up. Waiting is the backpressure that keeps a busy daemon from losing touchdowns; a
+    /// daemon that has not taken one touchdown for this long is frozen or dead (a daemon
+    /// killed with SIGKILL stays registered, with a full buffer nobody reads, until some
+    /// process cleans up after it). The touchdown is then not sent, the client removes dead
+    /// nodes itself, and the call fails with [`ClientError::Disconnected`] if that removed
+    /// the daemon, else with [`ClientError::Stalled`]. Default 5 s; at least 1 ms.
+    pub fn stall_timeout(mut self, timeout: Duration) -> Self {
+        self.stall_timeout = timeout.max(Duration::from_millis(1));
         self
     }
 
@@ -168,9 +186,17 @@ impl ClientBuilder {
         )?;
         let impact_event = services::open_event(&node, &impact_name, ServiceLimits::IMPACT)?;
 
+        let stall_timeout = self.stall_timeout;
         let publisher = touchdown
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .set_backpressure_handler(move |info: &BackpressureInfo| {
+                if info.elapsed_time < stall_timeout {
+                    BackpressureAction::Retry
+                } else {
+                    BackpressureAction::DiscardDataAndFail
+                }
+            })
             .create()
             .map_err(|e| ClientError::ipc("creating the touchdown publisher", e))?;
         let notifier = touchdown_event
@@ -195,6 +221,7 @@ impl ClientBuilder {
             source,
             next_sequence: 0,
             max_in_flight: self.max_in_flight,
+            stall_timeout,
             pending: Pending::new(),
             queue: VecDeque::new(),
             ready: false,
@@ -208,6 +235,7 @@ impl ClientBuilder {
             notifier,
             subscriber,
             listener,
+            touchdown_service: touchdown,
             _node: node,
         })
     }
@@ -231,6 +259,8 @@ pub struct Client {
     source: SourceId,
     next_sequence: u64,
     max_in_flight: usize,
+    /// See [`ClientBuilder::stall_timeout`].
+    stall_timeout: Duration,
     pending: Pending<()>,
     /// Received replies not yet handed out.
     queue: VecDeque<Reply>,
@@ -252,6 +282,8 @@ pub struct Client {
     notifier: Notifier<ipc::Service>,
     subscriber: Subscriber<ipc::Service, ImpactResult, ()>,
     listener: Listener<ipc::Service>,
+    /// The touchdown service: who subscribes to it (the daemon) after a stall.
+    touchdown_service: publish_subscribe::PortFactory<ipc::Service, TouchdownState, ()>,
     // Dropped last: the ports above belong to it.
     _node: Node<ipc::Service>,
 }
@@ -332,7 +364,11 @@ impl Client {
         loop {
             let now = Instant::now();
             if now >= next_probe {
-                self.send_probe()?;
+                match self.send_probe() {
+                    // A dead daemon was found and removed: wait for a new one.
+                    Ok(()) | Err(ClientError::Disconnected) => {}
+                    Err(e) => return Err(e),
+                }
                 next_probe = now + pause;
                 pause = (pause * 2).min(PROBE_INTERVAL.1);
             }
@@ -518,19 +554,48 @@ impl Client {
     }
 
     /// Publishes one sample and wakes the daemon; returns how many subscribers received it.
+    ///
+    /// Blocks while the daemon's buffer is full, at most the stall timeout; then the sample
+    /// is not sent, dead nodes are removed, and the result is [`ClientError::Disconnected`]
+    /// (the daemon was dead: no touchdown subscriber is left) or [`ClientError::Stalled`].
     fn publish(&mut self, state: TouchdownState) -> Result<usize, ClientError> {
         let sample = self
             .publisher
             .loan_uninit()
             .map_err(|e| ClientError::ipc("loaning a touchdown sample", e))?;
-        let receivers = sample
-            .write_payload(state)
-            .send()
-            .map_err(|e| ClientError::ipc("publishing a touchdown", e))?;
+        let receivers = match sample.write_payload(state).send() {
+            Ok(n) => n,
+            Err(SendError::UnableToDeliver) => return Err(self.on_stall()),
+            Err(e) => return Err(ClientError::ipc("publishing a touchdown", e)),
+        };
         self.notifier
             .notify()
             .map_err(|e| ClientError::ipc("notifying the daemon", e))?;
         Ok(receivers)
+    }
+
+    /// The daemon's buffer stayed full for the stall timeout.
+    fn on_stall(&mut self) -> ClientError {
+        let cleanup = self._node.try_cleanup_dead_nodes();
+        tracing::warn!(
+            prefix = %self.prefix,
+            stall_timeout = ?self.stall_timeout,
+            dead_nodes_removed = cleanup.cleanups,
+            "the daemon took no touchdown within the stall timeout"
+        );
+        // Whoever else died is gone now; is the daemon's subscriber among them?
+        let subscribers = self
+            .touchdown_service
+            .dynamic_config()
+            .number_of_subscribers();
+        if subscribers == 0 {
+            self.start_reconnecting();
+            ClientError::Disconnected
+        } else {
+            ClientError::Stalled {
+                timeout: self.stall_timeout,
+            }
+        }
     }
 
     fn send_probe(&mut self) -> Result<(), ClientError> {

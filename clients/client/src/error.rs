@@ -27,12 +27,20 @@ pub enum ClientError {
     /// [`Client::submit`](crate::Client::submit) before the readiness handshake succeeded:
     /// the touchdown could have been lost silently, so it was not sent.
     NotReady,
-    /// The touchdown reached no subscriber: the daemon has gone. It was not sent (nothing is
-    /// in flight for it). The client keeps its ports; each further submit re-runs the
+    /// The touchdown reached no subscriber: the daemon has gone (or its buffer stayed full for
+    /// the stall timeout and its process was found dead and removed). It was not sent
+    /// (nothing is in flight for it). The client keeps its ports; each further submit re-runs the
     /// readiness probe without blocking and fails with `Disconnected` until a daemon (e.g. a
     /// restarted one) has answered it, then sends again. Or call
     /// [`Client::wait_ready`](crate::Client::wait_ready) to wait for a daemon.
     Disconnected,
+    /// The daemon's touchdown buffer stayed full for the stall timeout
+    /// ([`ClientBuilder::stall_timeout`](crate::ClientBuilder::stall_timeout)): the daemon is
+    /// frozen, or overwhelmed for that long. The touchdown was not sent.
+    Stalled {
+        /// The stall timeout.
+        timeout: Duration,
+    },
     /// No result arrived within the timeout.
     Timeout {
         /// How long the client waited.
@@ -90,6 +98,11 @@ impl fmt::Display for ClientError {
             ClientError::Disconnected => write!(
                 f,
                 "the touchdown reached no daemon (it has stopped); nothing was sent"
+            ),
+            ClientError::Stalled { timeout } => write!(
+                f,
+                "the daemon took no touchdown for {timeout:?} (its buffer stayed full: is it \
+                 frozen?); the touchdown was not sent"
             ),
             ClientError::Timeout { timeout } => {
                 write!(f, "no result from the daemon within {timeout:?}")
