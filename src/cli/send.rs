@@ -12,8 +12,9 @@
 //! assigns, never by `id`. Input is read on its own thread, so while the input pauses (a
 //! person typing, a slow pipe) results keep being collected and each line's output appears
 //! as soon as it and the lines before it are answered. `--timeout` bounds every wait without
-//! progress: no result while touchdowns are in flight for that long ends `send` with status 2
-//! after printing what is known.
+//! progress: no result while touchdowns are in flight for that long, or a daemon whose input
+//! buffer stays full for that long (frozen, or killed and not yet reaped), ends `send` with
+//! status 2 after printing what is known.
 
 use std::collections::{HashMap, VecDeque};
 use std::fs::File;
@@ -43,8 +44,8 @@ pub struct Args {
     /// Service prefix of the daemon (`footstrike serve --prefix`).
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Seconds to wait for the daemon: for its answer to the readiness probe at start, and
-    /// for each next result while touchdowns are in flight.
+    /// Seconds to wait for the daemon: for its answer to the readiness probe at start, for
+    /// each next result while touchdowns are in flight, and for room in its full input buffer.
     #[arg(
         long,
         value_name = "SECONDS",
@@ -84,6 +85,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let mut client = Client::builder(&args.prefix)
         .ready_timeout(timeout)
+        .stall_timeout(timeout)
         .max_in_flight(args.max_in_flight)
         .connect()?;
     let rejected = send_lines(
