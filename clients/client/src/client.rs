@@ -140,8 +140,8 @@ impl ClientBuilder {
     /// daemon that has not taken one touchdown for this long is frozen or dead (a daemon
     /// killed with SIGKILL stays registered, with a full buffer nobody reads, until some
     /// process cleans up after it). The touchdown is then not sent, the client removes dead
-    /// nodes itself, and the call fails with [`ClientError::Disconnected`] if that removed
-    /// the daemon, else with [`ClientError::Stalled`]. Default 5 s; at least 1 ms.
+    /// nodes itself, and the call fails with [`ClientError::Disconnected`] if no daemon
+    /// subscribes any more, else with [`ClientError::Stalled`]. Default 5 s; at least 1 ms.
     pub fn stall_timeout(mut self, timeout: Duration) -> Self {
         self.stall_timeout = timeout.max(Duration::from_millis(1));
         self
@@ -236,7 +236,7 @@ impl ClientBuilder {
             subscriber,
             listener,
             touchdown_service: touchdown,
-            _node: node,
+            node,
         })
     }
 }
@@ -285,7 +285,7 @@ pub struct Client {
     /// The touchdown service: who subscribes to it (the daemon) after a stall.
     touchdown_service: publish_subscribe::PortFactory<ipc::Service, TouchdownState, ()>,
     // Dropped last: the ports above belong to it.
-    _node: Node<ipc::Service>,
+    node: Node<ipc::Service>,
 }
 
 impl std::fmt::Debug for Client {
@@ -576,7 +576,7 @@ impl Client {
 
     /// The daemon's buffer stayed full for the stall timeout.
     fn on_stall(&mut self) -> ClientError {
-        let cleanup = self._node.try_cleanup_dead_nodes();
+        let cleanup = self.node.try_cleanup_dead_nodes();
         tracing::warn!(
             prefix = %self.prefix,
             stall_timeout = ?self.stall_timeout,
