@@ -17,6 +17,26 @@ use daemon_support::serve::Serve;
 use daemon_support::{source, touchdown, unique_prefix};
 use footstrike_client::{Client, ClientError};
 
+/// Submits touchdowns and gives each up at once, as a pipeline with a short result timeout
+/// would, until a submit fails (at most 20 000); returns the failing sequence number and error,
+/// and the longest a submit took.
+fn submit_and_give_up(client: &mut Client) -> (Option<(u64, ClientError)>, Duration) {
+    let src = client.source();
+    let mut longest = Duration::ZERO;
+    for sequence in client.next_sequence()..20_000 {
+        let t0 = Instant::now();
+        let r = client.submit(touchdown(src, sequence));
+        longest = longest.max(t0.elapsed());
+        match r {
+            Ok(ticket) => {
+                client.give_up(ticket);
+            }
+            Err(e) => return (Some((sequence, e)), longest),
+        }
+    }
+    (None, longest)
+}
+
 #[test]
 fn a_client_beside_a_dead_unreaped_daemon_gets_an_error_not_a_hang() {
     let prefix = unique_prefix("dead-daemon");
@@ -38,24 +58,7 @@ fn a_client_beside_a_dead_unreaped_daemon_gets_an_error_not_a_hang() {
                 .expect("the daemon answers while alive");
             connected_tx.send(()).unwrap();
             go_rx.recv().unwrap();
-            // Publish and give up, as a pipeline with a short result timeout would.
-            let mut longest = Duration::ZERO;
-            let mut outcome = None;
-            for sequence in 1..20_000 {
-                let t0 = Instant::now();
-                let r = client.submit(touchdown(src, sequence));
-                longest = longest.max(t0.elapsed());
-                match r {
-                    Ok(ticket) => {
-                        client.give_up(ticket);
-                    }
-                    Err(e) => {
-                        outcome = Some((sequence, e));
-                        break;
-                    }
-                }
-            }
-            done_tx.send((outcome, longest)).unwrap();
+            done_tx.send(submit_and_give_up(&mut client)).unwrap();
         })
     };
     connected_rx
@@ -96,22 +99,7 @@ fn a_client_beside_a_frozen_daemon_gets_stalled_and_resumes_when_it_thaws() {
         .expect("the daemon answers before the freeze");
 
     serve.signal("STOP");
-    let mut longest = Duration::ZERO;
-    let mut outcome = None;
-    for sequence in 1..20_000 {
-        let t0 = Instant::now();
-        let r = client.submit(touchdown(src, sequence));
-        longest = longest.max(t0.elapsed());
-        match r {
-            Ok(ticket) => {
-                client.give_up(ticket);
-            }
-            Err(e) => {
-                outcome = Some((sequence, e));
-                break;
-            }
-        }
-    }
+    let (outcome, longest) = submit_and_give_up(&mut client);
     serve.signal("CONT");
     let (sequence, error) = outcome.expect("20 000 touchdowns 'sent' to a frozen daemon");
     eprintln!("frozen: after {sequence} touchdowns: {error} (longest submit {longest:?})");
