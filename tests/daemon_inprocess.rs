@@ -5,7 +5,9 @@ mod daemon_support;
 
 use std::time::Duration;
 
-use daemon_support::{RawClient, is_pong, source, touchdown, unique_prefix};
+use daemon_support::{
+    RawClient, assert_numbers_equal_model, is_pong, source, touchdown, unique_prefix,
+};
 use footstrike::model::{Body, BodyParameters, Touchdown, evaluate};
 use footstrike::service::{Daemon, DaemonConfig, RunningDaemon};
 use footstrike_msgs::{Foot, ImpactResult, SCHEMA_VERSION, SourceId, StatusCode, TouchdownState};
@@ -28,9 +30,7 @@ fn connect(prefix: &str, src: SourceId) -> RawClient {
 /// Asserts that `r` is the model's report for `t` with `body`, field by field, and echoes the
 /// touchdown's identity.
 fn assert_is_model_result(r: &ImpactResult, t: &TouchdownState, body: &Body) {
-    let report = evaluate(body, &Touchdown::new(t.q, t.qdot, t.strike_index))
-        .expect("the test touchdown is valid");
-    assert_eq!(r.status_code(), Some(StatusCode::Ok), "{r:?}");
+    assert_numbers_equal_model(r, t, body);
     assert_eq!(r.version, SCHEMA_VERSION);
     assert_eq!((r.source, r.sequence), (t.source, t.sequence));
     assert_eq!(r.capture_time_ns, t.capture_time_ns);
@@ -39,16 +39,6 @@ fn assert_is_model_result(r: &ImpactResult, t: &TouchdownState, body: &Body) {
         r.compute_time_ns > 1_600_000_000_000_000_000,
         "compute time is Unix ns"
     );
-    let qdot_plus: [f64; 5] = report.qdot_plus.into();
-    let impulse: [f64; 2] = report.impulse.into();
-    assert_eq!(r.qdot_plus, qdot_plus);
-    assert_eq!(r.kinetic_energy, report.kinetic_energy);
-    assert_eq!(r.kinetic_energy_after, report.kinetic_energy_after);
-    assert_eq!(r.cmske, report.cmske);
-    assert_eq!(r.cmske_ratio, report.cmske_ratio);
-    assert_eq!(r.effective_mass, report.effective_mass);
-    assert_eq!(r.critical_friction, report.critical_friction);
-    assert_eq!(r.impulse, impulse);
 }
 
 #[test]

@@ -23,10 +23,10 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 use std::time::{Duration, Instant};
 
 use daemon_support::serve::Serve;
-use daemon_support::unique_prefix;
-use footstrike::model::{self, Body, Touchdown};
+use daemon_support::{assert_numbers_equal_model, unique_prefix};
+use footstrike::model::Body;
 use footstrike_client::{Client, ClientError, Reply, Ticket};
-use footstrike_msgs::{Foot, ImpactResult, SourceId, StatusCode, TouchdownState};
+use footstrike_msgs::{Foot, ImpactResult, SourceId, TouchdownState};
 use iceoryx2::prelude::*;
 
 /// Touchdowns in flight at once.
@@ -55,22 +55,7 @@ fn touchdown(seq: u64) -> TouchdownState {
 
 /// `r` is the model's answer for `state`, computed by the model itself.
 fn assert_equals_model(state: &TouchdownState, r: &ImpactResult) {
-    let report = model::evaluate(
-        &Body::table_1(),
-        &Touchdown::new(state.q, state.qdot, state.strike_index),
-    )
-    .expect("a valid touchdown");
-    assert_eq!(r.status_code(), Some(StatusCode::Ok), "#{}", r.sequence);
-    let qdot_plus: [f64; 5] = report.qdot_plus.into();
-    let impulse: [f64; 2] = report.impulse.into();
-    assert_eq!(r.qdot_plus, qdot_plus, "#{}", r.sequence);
-    assert_eq!(r.kinetic_energy, report.kinetic_energy);
-    assert_eq!(r.kinetic_energy_after, report.kinetic_energy_after);
-    assert_eq!(r.cmske, report.cmske);
-    assert_eq!(r.cmske_ratio, report.cmske_ratio);
-    assert_eq!(r.effective_mass, report.effective_mass);
-    assert_eq!(r.critical_friction, report.critical_friction);
-    assert_eq!(r.impulse, impulse);
+    assert_numbers_equal_model(r, state, &Body::table_1());
     assert_eq!(r.capture_time_ns, state.capture_time_ns);
 }
 

@@ -5,10 +5,14 @@
 //! against numbers printed earlier; bad inputs against the status codes of the shared
 //! evaluation path.
 
+mod daemon_support;
+
 use std::time::{Duration, Instant};
 
+use daemon_support::assert_numbers_equal_model;
+
 use footstrike::evaluation::impact_result;
-use footstrike::model::{self, Body, Touchdown};
+use footstrike::model::Body;
 use footstrike::service::{Daemon, DaemonConfig, RunningDaemon};
 use footstrike_client::{Client, ClientError, Reply};
 use footstrike_msgs::{Foot, ImpactResult, SourceId, StatusCode, TouchdownState};
@@ -48,22 +52,7 @@ fn touchdowns(n: usize) -> Vec<TouchdownState> {
 
 /// The model's answer, through the model's own function.
 fn assert_equals_model(state: &TouchdownState, r: &ImpactResult) {
-    let report = model::evaluate(
-        &Body::table_1(),
-        &Touchdown::new(state.q, state.qdot, state.strike_index),
-    )
-    .expect("a valid touchdown");
-    assert_eq!(r.status_code(), Some(StatusCode::Ok));
-    let qdot_plus: [f64; 5] = report.qdot_plus.into();
-    let impulse: [f64; 2] = report.impulse.into();
-    assert_eq!(r.qdot_plus, qdot_plus);
-    assert_eq!(r.kinetic_energy, report.kinetic_energy);
-    assert_eq!(r.kinetic_energy_after, report.kinetic_energy_after);
-    assert_eq!(r.cmske, report.cmske);
-    assert_eq!(r.cmske_ratio, report.cmske_ratio);
-    assert_eq!(r.effective_mass, report.effective_mass);
-    assert_eq!(r.critical_friction, report.critical_friction);
-    assert_eq!(r.impulse, impulse);
+    assert_numbers_equal_model(r, state, &Body::table_1());
 }
 
 #[test]

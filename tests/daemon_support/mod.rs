@@ -253,3 +253,28 @@ pub fn is_pong(r: &ImpactResult) -> bool {
 pub fn source(pipeline: u32) -> SourceId {
     SourceId::new(pipeline, 1, Foot::Left)
 }
+
+/// Asserts that `r` is `Ok` and carries, field by field and bit for bit, what
+/// `footstrike::model::evaluate` computes for `state` with `body`.
+pub fn assert_numbers_equal_model(
+    r: &ImpactResult,
+    state: &TouchdownState,
+    body: &footstrike::model::Body,
+) {
+    let report = footstrike::model::evaluate(
+        body,
+        &footstrike::model::Touchdown::new(state.q, state.qdot, state.strike_index),
+    )
+    .expect("the test touchdown is valid");
+    assert_eq!(r.status_code(), Some(StatusCode::Ok), "{r:?}");
+    let qdot_plus: [f64; 5] = report.qdot_plus.into();
+    let impulse: [f64; 2] = report.impulse.into();
+    assert_eq!(r.qdot_plus, qdot_plus, "#{}", r.sequence);
+    assert_eq!(r.kinetic_energy, report.kinetic_energy);
+    assert_eq!(r.kinetic_energy_after, report.kinetic_energy_after);
+    assert_eq!(r.cmske, report.cmske);
+    assert_eq!(r.cmske_ratio, report.cmske_ratio);
+    assert_eq!(r.effective_mass, report.effective_mass);
+    assert_eq!(r.critical_friction, report.critical_friction);
+    assert_eq!(r.impulse, impulse);
+}
