@@ -5,12 +5,11 @@
 
 mod daemon_support;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 use std::time::Duration;
 
-use daemon_support::serve::{BIN, Serve};
+use daemon_support::serve::{Serve, run_binary};
 use daemon_support::unique_prefix;
 
 /// A working directory whose `config/iceoryx2.toml` is `deploy/iceoryx2.toml` with the root
@@ -47,21 +46,7 @@ fn deployed_config_dir() -> PathBuf {
 }
 
 fn run(dir: &Path, args: &[&str], input: &str) -> Output {
-    let mut child = Command::new(BIN)
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run footstrike");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
+    run_binary(Some(dir), args, input.as_bytes())
 }
 
 #[test]

@@ -11,10 +11,9 @@
 mod daemon_support;
 
 use std::f64::consts::PI;
-use std::io::Write;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use daemon_support::serve::run_binary;
 use daemon_support::{RawClient, source, touchdown, unique_prefix};
 use footstrike::model::{Body, Touchdown, evaluate};
 use footstrike::service::{Daemon, DaemonConfig};
@@ -22,7 +21,6 @@ use footstrike_msgs::{ImpactResult, PING_BODY_ID, SCHEMA_VERSION, StatusCode, To
 use serde_json::{Value, json};
 
 const LONG: Duration = Duration::from_secs(60);
-const BIN: &str = env!("CARGO_BIN_EXE_footstrike");
 
 /// What a message must be answered with.
 #[derive(Debug, Clone, Copy)]
@@ -377,20 +375,7 @@ fn every_bad_field_gets_its_documented_error_and_the_daemon_keeps_serving() {
 
 /// Runs `footstrike eval` (JSON lines) on `input`; returns the exit code and output lines.
 fn eval(input: &str) -> (Option<i32>, Vec<Value>) {
-    let mut child = Command::new(BIN)
-        .arg("eval")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("footstrike runs");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let out = run_binary(None, &["eval"], input.as_bytes());
     let lines = String::from_utf8(out.stdout)
         .expect("UTF-8")
         .lines()

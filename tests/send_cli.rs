@@ -3,6 +3,9 @@
 //! rejected lines included. The daemon runs in this test process ([`Daemon::spawn`]) or, end
 //! to end, as the built `footstrike serve` child process. Every wait is bounded.
 
+mod daemon_support;
+
+use daemon_support::serve::{BIN, run_binary};
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::process::{Child, Command, Output, Stdio};
@@ -10,10 +13,6 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use footstrike::service::{Daemon, DaemonConfig, RunningDaemon};
-
-const BIN: &str = env!("CARGO_BIN_EXE_footstrike");
-/// Upper bound for any one child process of these tests.
-const LIMIT: Duration = Duration::from_secs(60);
 
 fn prefix(test: &str) -> String {
     format!("fs-send-cli-{}-{test}", std::process::id())
@@ -30,39 +29,9 @@ fn write_input(name: &str, bytes: &[u8]) -> PathBuf {
     path
 }
 
-/// Runs the binary with `args`, feeding `stdin`, and returns its output; kills it and fails
-/// the test after `LIMIT`.
+/// Runs the binary with `args`, feeding `stdin` (killed, failing the test, after 60 s).
 fn run(args: &[&str], stdin: &[u8]) -> Output {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
-    let mut input = child.stdin.take().unwrap();
-    let stdin = stdin.to_vec();
-    let writer = std::thread::spawn(move || {
-        // A child that exits early closes its stdin: a broken pipe is not this test's failure.
-        let _ = input.write_all(&stdin);
-    });
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    match rx.recv_timeout(LIMIT) {
-        Ok(out) => {
-            writer.join().unwrap();
-            out.unwrap()
-        }
-        Err(_) => {
-            let _ = Command::new("kill")
-                .args(["-KILL", &pid.to_string()])
-                .status();
-            panic!("footstrike {args:?} did not finish within {LIMIT:?}");
-        }
-    }
+    run_binary(None, args, stdin)
 }
 
 fn text(bytes: &[u8]) -> String {

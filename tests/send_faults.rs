@@ -3,9 +3,11 @@
 //! touchdown. The real daemon does neither on purpose; `send` must still never lose a line
 //! silently nor hang.
 
+mod daemon_support;
+
+use daemon_support::serve::run_binary;
 use std::collections::HashSet;
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
@@ -16,8 +18,6 @@ use footstrike::model::Body;
 use footstrike_msgs::service::ServiceLimits;
 use footstrike_msgs::{ImpactResult, PING_BODY_ID, ServiceNames, StatusCode, TouchdownState};
 use iceoryx2::prelude::*;
-
-const BIN: &str = env!("CARGO_BIN_EXE_footstrike");
 
 /// A stand-in daemon: answers probes, and touchdowns through the shared evaluation path,
 /// except the sequence numbers in `lose` (all of them when `silent`).
@@ -138,32 +138,7 @@ impl Drop for Faulty {
 
 /// Runs the binary with `stdin`, killing it and failing the test after 60 s.
 fn run(args: &[&str], stdin: &[u8]) -> Output {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
-    let mut input = child.stdin.take().unwrap();
-    let stdin = stdin.to_vec();
-    std::thread::spawn(move || {
-        let _ = input.write_all(&stdin);
-    });
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    match rx.recv_timeout(Duration::from_secs(60)) {
-        Ok(out) => out.unwrap(),
-        Err(_) => {
-            let _ = Command::new("kill")
-                .args(["-KILL", &pid.to_string()])
-                .status();
-            panic!("footstrike {args:?} did not finish within 60 s");
-        }
-    }
+    run_binary(None, args, stdin)
 }
 
 fn line(id: u64, strike_index: f64) -> String {

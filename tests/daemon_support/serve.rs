@@ -1,8 +1,8 @@
 //! `footstrike serve` as a child process of a test.
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -122,4 +122,44 @@ pub fn temp_file(name: &str, text: &str) -> PathBuf {
     ));
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// Runs the `footstrike` binary with `args` in `dir` (default: the test's own), feeding it
+/// `stdin`, and returns its output; kills it and fails the test after 60 s.
+pub fn run_binary(dir: Option<&Path>, args: &[&str], stdin: &[u8]) -> Output {
+    const LIMIT: Duration = Duration::from_secs(60);
+    let mut command = Command::new(BIN);
+    if let Some(dir) = dir {
+        command.current_dir(dir);
+    }
+    let mut child = command
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("footstrike runs");
+    let pid = child.id();
+    let mut input = child.stdin.take().unwrap();
+    let stdin = stdin.to_vec();
+    let writer = std::thread::spawn(move || {
+        // A child that exits early closes its stdin: a broken pipe is not this test's failure.
+        let _ = input.write_all(&stdin);
+    });
+    let (tx, rx) = channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(LIMIT) {
+        Ok(out) => {
+            writer.join().unwrap();
+            out.unwrap()
+        }
+        Err(_) => {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+            panic!("footstrike {args:?} did not finish within {LIMIT:?}");
+        }
+    }
 }
