@@ -3,32 +3,18 @@
 //! Every expected number comes from the library (`model::evaluate`), never from the binary's
 //! own output; the binary must reproduce it bit for bit through JSON.
 
-use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
+mod daemon_support;
+
+use daemon_support::serve::run_binary;
 use footstrike::model::{Body, BodyParameters, Touchdown, evaluate};
 use serde_json::{Value, json};
 
-const BIN: &str = env!("CARGO_BIN_EXE_footstrike");
-
 /// Runs `footstrike <args>` with `stdin` piped in.
 fn run(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("footstrike runs");
-    let mut pipe = child.stdin.take().unwrap();
-    match pipe.write_all(stdin.as_bytes()) {
-        // Forms that do not read stdin (flags, --help, a file argument) may exit first.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
-        other => other.unwrap(),
-    }
-    drop(pipe);
-    child.wait_with_output().unwrap()
+    run_binary(None, args, stdin.as_bytes())
 }
 
 fn stdout_lines(out: &Output) -> Vec<Value> {

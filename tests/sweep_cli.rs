@@ -1,25 +1,14 @@
 //! `footstrike sweep` end to end through the binary.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
+mod daemon_support;
+
+use daemon_support::serve::run_binary;
 use footstrike::sweep::{SweepJsonLine, SweepPoint, csv_header};
 
 fn footstrike(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_footstrike"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    {
-        let mut input = child.stdin.take().unwrap();
-        if let Some(text) = stdin {
-            input.write_all(text.as_bytes()).unwrap();
-        }
-    }
-    child.wait_with_output().unwrap()
+    run_binary(None, args, stdin.unwrap_or("").as_bytes())
 }
 
 fn stdout(o: &Output) -> String {

@@ -1,4 +1,5 @@
-//! `footstrike serve` as a child process of a test.
+//! `footstrike` as a child process of a test: the daemon ([`Serve`]) and one-shot commands
+//! with stdin ([`run_binary`]).
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
