@@ -47,9 +47,9 @@ from ._footstrike import DEFAULT_PREFIX, PING_BODY_ID, SCHEMA_VERSION, Body
 
 __version__: str = _native.__version__
 
-#: The keys of a result, in the order of ``footstrike eval``'s output line (``status`` and
-#: ``error`` say whether the row was evaluated and, if not, why).
-RESULT_KEYS: tuple[str, ...] = (
+#: The results of the paper's model, the keys of a version-1 wire result (what a client of the
+#: first wire version, such as the ctypes structures of ``footstrike.interop``, receives).
+PAPER_RESULT_KEYS: tuple[str, ...] = (
     "qdot_plus",
     "kinetic_energy",
     "kinetic_energy_after",
@@ -60,22 +60,69 @@ RESULT_KEYS: tuple[str, ...] = (
     "impulse",
 )
 
-#: Model options :func:`evaluate` accepts as keyword arguments. None yet: the model is the
-#: paper's (all joints free, a perfectly inelastic impact, a contact that does not slip).
-MODEL_OPTIONS: frozenset[str] = frozenset()
+#: The keys of a result, in the order of ``footstrike eval``'s output line (``status`` and
+#: ``error`` say whether the row was evaluated and, if not, why): the paper's, then those of
+#: the model's variants.
+RESULT_KEYS: tuple[str, ...] = PAPER_RESULT_KEYS + (
+    "friction_needed",
+    "joint_impulse",
+    "slid",
+    "slip_velocity",
+)
+
+#: The model options :func:`evaluate` and :meth:`Client.evaluate` accept as keyword
+#: arguments, with the paper's model as their defaults (``footstrike eval``'s input keys and
+#: ``--ankle``/``--knee``/``--leg``/``--restitution``/``--friction``; ``docs/variants.md``):
+#:
+#: - ``ankle``, ``knee``: ``"free"`` (the paper) or ``"locked"`` for the impact;
+#: - ``leg``: ``"full"`` (the paper's five-DoF leg) or ``"foot-shank"``;
+#: - ``restitution``: coefficient of restitution ``e`` in [0, 1] (0, perfectly plastic, the
+#:   paper), a number or one per row;
+#: - ``friction``: floor friction coefficient ``mu >= 0``, a number or one per row; ``None``
+#:   (the paper): the contact never slips.
+MODEL_OPTIONS: dict[str, Any] = {
+    "ankle": "free",
+    "knee": "free",
+    "leg": "full",
+    "restitution": 0.0,
+    "friction": None,
+}
+
+#: Result keys of one value per row (the others: ``qdot_plus`` 5, ``impulse`` and
+#: ``joint_impulse`` 2 per row).
+_SCALAR_KEYS = tuple(
+    k for k in RESULT_KEYS if k not in ("qdot_plus", "impulse", "joint_impulse")
+)
 
 
 _STATUS = np.array(["ok", "error"])
 
 
-def _check_options(function: str, options: dict[str, Any]) -> None:
+def _options(function: str, options: dict[str, Any]) -> tuple[Any, ...]:
+    """The model options as the native functions take them: ``ankle``, ``knee``, ``leg``
+    (str), ``restitution`` ((1,) or (N,) float64) and ``friction`` (the same, or ``None``).
+    An unknown keyword is a ``TypeError`` naming it; a value of the wrong kind a
+    ``ValueError``."""
     for name in options:
         if name not in MODEL_OPTIONS:
-            known = ", ".join(sorted(MODEL_OPTIONS)) or "none in this version"
+            known = ", ".join(MODEL_OPTIONS)
             raise TypeError(
                 f"{function}() got an unexpected keyword argument {name!r}: not a model "
                 f"option of footstrike {__version__} (model options: {known})"
             )
+    o = {**MODEL_OPTIONS, **options}
+    for name in ("ankle", "knee", "leg"):
+        if not isinstance(o[name], str):
+            raise ValueError(f"{name} must be a str, found {o[name]!r}")
+
+    def column(name: str) -> np.ndarray:
+        a = np.asarray(o[name], dtype=np.float64)
+        if a.ndim > 1:
+            raise ValueError(f"{name} must be a number or of shape (N,), found shape {a.shape}")
+        return np.ascontiguousarray(a.reshape(-1))
+
+    friction = None if o["friction"] is None else column("friction")
+    return o["ankle"], o["knee"], o["leg"], column("restitution"), friction
 
 
 def _rows(q: Any, qdot: Any, strike_index: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -116,7 +163,12 @@ def _result(raw: dict[str, Any], single: bool) -> dict[str, Any]:
     if single:
         for key in RESULT_KEYS:
             value = out[key][0]
-            out[key] = value if isinstance(value, np.ndarray) else float(value)
+            if isinstance(value, np.ndarray):
+                out[key] = value
+            elif key == "slid":
+                out[key] = bool(value)
+            else:
+                out[key] = float(value)
         out["status"] = str(status[0])
         out["error"] = error[0]
     return out
@@ -146,20 +198,40 @@ def evaluate(
     - ``effective_mass`` (N): ``m_e``, the ``y_A`` entry of ``P_c^T M P_c``, kg;
     - ``critical_friction`` (N): ``mu_c`` (eq. 12);
     - ``impulse`` (N, 2): contact impulse ``[tangential, normal]``, N s;
+    - ``friction_needed`` (N): ``|impulse_t / impulse_n|`` of the sticking impulse, the least
+      floor friction with which the foot sticks; NaN where ``eval`` prints ``null`` (the
+      sticking impulse does not press the foot on the ground);
+    - ``joint_impulse`` (N, 2): impulsive moments of the locked joints ``[ankle, knee]``,
+      N m s (0 where free);
+    - ``slid`` (N, bool): whether the contact slid (only with a floor ``friction``);
+    - ``slip_velocity`` (N): tangential velocity of the contact point after the impact, m/s;
 
     and per row ``status`` (``"ok"`` or ``"error"``) and ``error`` (``None``, or why the row
     was rejected: the message of ``eval``, e.g. ``"strike_index = 1.5 is outside [0, 1] (0 =
     heel, 1 = toe)"``). A rejected row has NaN in the numeric fields; the other rows keep
-    their results. For a single touchdown the values are scalars (``qdot_plus`` and
-    ``impulse`` arrays of 5 and 2), ``status`` a str and ``error`` a str or ``None``.
+    their results. For a single touchdown the values are scalars (``qdot_plus``, ``impulse``
+    and ``joint_impulse`` arrays of 5, 2 and 2), ``status`` a str and ``error`` a str or
+    ``None``.
 
-    The rows are evaluated without the GIL, on all cores for large N. ``**options`` are model
-    options; this version has none (:data:`MODEL_OPTIONS`), so any keyword raises
-    ``TypeError`` naming it.
+    ``**options`` are the model options of :data:`MODEL_OPTIONS` (``ankle``, ``knee``,
+    ``leg``, ``restitution``, ``friction``), the same as in ``eval``'s input lines; without
+    them, the paper's model. ``restitution`` and ``friction`` may be given per row. A value the
+    model refuses (``restitution=1.5``) is that row's error, as in ``eval``; a setting that
+    does not exist (``ankle="stiff"``) is a ``ValueError``, an unknown keyword a
+    ``TypeError``.
+
+    The rows are evaluated without the GIL, on all cores for large N.
     """
-    _check_options("evaluate", options)
+    ankle, knee, leg, restitution, friction = _options("evaluate", options)
     q2, qdot2, s1, single = _rows(q, qdot, strike_index)
-    return _result(_native.evaluate(q2, qdot2, s1, body), single)
+    single = single and _scalar_options(options)
+    raw = _native.evaluate(q2, qdot2, s1, body, ankle, knee, leg, restitution, friction)
+    return _result(raw, single)
+
+
+def _scalar_options(options: dict[str, Any]) -> bool:
+    """Whether no option is given per row."""
+    return all(np.ndim(options.get(k)) == 0 for k in ("restitution", "friction"))
 
 
 class Client(_native._Client):
@@ -185,17 +257,24 @@ class Client(_native._Client):
         *,
         body_id: int = 0,
         timeout: float = 5.0,
+        **options: Any,
     ) -> dict[str, Any]:
-        """Evaluates touchdowns through the daemon: the same inputs and the same result dict
-        as :func:`footstrike.evaluate` (with the daemon's body ``body_id``, 0 its default).
+        """Evaluates touchdowns through the daemon: the same inputs, model options and result
+        dict as :func:`footstrike.evaluate` (with the daemon's body ``body_id``, 0 its
+        default).
 
         N touchdowns are pipelined (at most ``max_in_flight`` in flight). ``timeout`` bounds
         each wait for the next result: :class:`ResultTimeoutError` when none arrives for that
         long. A row whose result was lost has the error ``"result lost: ..."``. Replies to
         touchdowns of :meth:`submit` that arrive meanwhile stay queued for :meth:`recv`.
         """
+        ankle, knee, leg, restitution, friction = _options("Client.evaluate", options)
         q2, qdot2, s1, single = _rows(q, qdot, strike_index)
-        return _result(self._evaluate(q2, qdot2, s1, int(body_id), float(timeout)), single)
+        single = single and _scalar_options(options)
+        raw = self._evaluate(
+            q2, qdot2, s1, int(body_id), float(timeout), ankle, knee, leg, restitution, friction
+        )
+        return _result(raw, single)
 
     def submit(
         self,
@@ -205,17 +284,25 @@ class Client(_native._Client):
         *,
         body_id: int = 0,
         capture_time_ns: int = 0,
+        **options: Any,
     ) -> int:
-        """Publishes one touchdown (``q``, ``qdot`` of 5 values) without waiting for its
-        result; returns its sequence number, which its reply carries. Blocks while the daemon's
-        input buffer is full (at most the stall timeout); raises :class:`InFlightLimitError`
-        when ``max_in_flight`` results are outstanding."""
+        """Publishes one touchdown (``q``, ``qdot`` of 5 values, the model options of
+        :func:`footstrike.evaluate`) without waiting for its result; returns its sequence
+        number, which its reply carries. Blocks while the daemon's input buffer is full (at
+        most the stall timeout); raises :class:`InFlightLimitError` when ``max_in_flight``
+        results are outstanding."""
+        ankle, knee, leg, restitution, friction = _options("Client.submit", options)
         return self._submit(
             np.ascontiguousarray(q, dtype=np.float64).reshape(-1),
             np.ascontiguousarray(qdot, dtype=np.float64).reshape(-1),
             float(strike_index),
             int(body_id),
             int(capture_time_ns),
+            ankle,
+            knee,
+            leg,
+            restitution,
+            friction,
         )
 
     def results(self, timeout: float = 5.0) -> Iterator[dict[str, Any]]:
@@ -259,8 +346,9 @@ class Touchdowns(list):
         ``foot``, ``status``, ``error``, ``strike_index``, ``strike_pattern``,
         ``strike_source``, the state (``q_x_A`` ... ``q_gamma``, ``qdot_x_A`` ...
         ``qdot_gamma``, ``body_id``, ``sequence``) and the results (``qdot_plus_x_A`` ...,
-        ``kinetic_energy``, ..., ``impulse_t``, ``impulse_n``). Missing values are NaN (or
-        ``None`` in text columns)."""
+        ``kinetic_energy``, ..., ``impulse_t``, ``impulse_n``, ``friction_needed``,
+        ``joint_impulse_ankle``, ``joint_impulse_knee``, ``slid``, ``slip_velocity``). Missing
+        values are NaN (or ``None`` in text columns)."""
         try:
             import pandas as pd
         except ImportError as e:
@@ -290,10 +378,13 @@ class Touchdowns(list):
             r["sequence"] = state.get("sequence")
             for c, v in zip(coords, td.get("qdot_plus") or [nan] * 5):
                 r[f"qdot_plus_{c}"] = v
-            for key in RESULT_KEYS[1:-1]:
-                r[key] = td.get(key, nan)
+            for key in _SCALAR_KEYS:
+                value = td.get(key, nan)
+                r[key] = nan if value is None else value
             impulse = td.get("impulse") or [nan, nan]
             r["impulse_t"], r["impulse_n"] = impulse
+            joint = td.get("joint_impulse") or [nan, nan]
+            r["joint_impulse_ankle"], r["joint_impulse_knee"] = joint
             records.append(r)
         return pd.DataFrame.from_records(records)
 
@@ -327,6 +418,7 @@ __all__ = [
     "evaluate",
     "read_trial",
     "RESULT_KEYS",
+    "PAPER_RESULT_KEYS",
     "MODEL_OPTIONS",
     "SCHEMA_VERSION",
     "PING_BODY_ID",

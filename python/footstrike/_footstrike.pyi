@@ -107,12 +107,18 @@ def evaluate(
     q: npt.NDArray[np.float64],
     qdot: npt.NDArray[np.float64],
     strike_index: npt.NDArray[np.float64],
-    body: Body | None = None,
+    body: Body | None,
+    ankle: str,
+    knee: str,
+    leg: str,
+    restitution: npt.NDArray[np.float64],
+    friction: npt.NDArray[np.float64] | None,
 ) -> dict[str, Any]:
-    """Raw result columns for (N, 5), (N, 5), (N,) float64 C-contiguous inputs (N may be 1
-    for an input shared by all rows): ``rows``, the result fields as arrays with NaN in
-    rejected rows, ``ok`` (bool, N) and ``errors`` (``{row: message}``). The GIL is released
-    while the rows are evaluated, on all cores for large N. Use ``footstrike.evaluate``."""
+    """Raw result columns for (N, 5), (N, 5), (N,) float64 C-contiguous inputs and the model
+    options (``restitution`` and ``friction`` of shape (N,); N may be 1 for an input shared
+    by all rows): ``rows``, the result fields as arrays with NaN in rejected rows, ``ok``
+    (bool, N) and ``errors`` (``{row: message}``). The GIL is released while the rows are
+    evaluated, on all cores for large N. Use ``footstrike.evaluate``."""
 
 def read_trial(
     manifest_path: str | PathLike[str], body: Body | None = None
@@ -164,6 +170,11 @@ class _Client:
         strike_index: npt.NDArray[np.float64],
         body_id: int,
         timeout: float,
+        ankle: str,
+        knee: str,
+        leg: str,
+        restitution: npt.NDArray[np.float64],
+        friction: npt.NDArray[np.float64] | None,
     ) -> dict[str, Any]: ...
     def _submit(
         self,
@@ -172,4 +183,9 @@ class _Client:
         strike_index: float,
         body_id: int,
         capture_time_ns: int,
+        ankle: str,
+        knee: str,
+        leg: str,
+        restitution: npt.NDArray[np.float64],
+        friction: npt.NDArray[np.float64] | None,
     ) -> int: ...

@@ -5,10 +5,9 @@ use std::collections::{HashMap, VecDeque};
 use std::time::Duration;
 
 use footstrike_client::{Client, ClientError, Reply, Ticket};
-use footstrike_msgs::V1;
-use footstrike_msgs::json::error_message;
+use footstrike_msgs::json::{ResultFields, error_message};
 use footstrike_msgs::service::{DEFAULT_PREFIX, OpenErrorKind};
-use footstrike_msgs::{Foot, ImpactResult, SourceId, TouchdownState};
+use footstrike_msgs::{Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownStateV2};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -16,7 +15,7 @@ use pyo3::types::PyDict;
 
 use crate::columns::{Columns, Inputs};
 use crate::errors::raise;
-use crate::evaluate::{matrix5, vector};
+use crate::evaluate::{OptionArgs, matrix5, vector};
 
 /// Why a touchdown has no result when the daemon answered a later one of its source first.
 const LOST: &str = "result lost: the daemon answered a later touchdown first";
@@ -123,7 +122,7 @@ pub fn client_error(py: Python<'_>, e: &ClientError) -> PyErr {
 /// The dict of one reply: what it is (`reply`), which touchdown (`source`, `sequence`), and
 /// the result fields as `footstrike.evaluate` gives them for one touchdown (NaN when there is
 /// no result; `error` says why).
-fn reply_dict<'py>(py: Python<'py>, reply: &Reply<ImpactResult>) -> PyResult<Bound<'py, PyDict>> {
+fn reply_dict<'py>(py: Python<'py>, reply: &Reply<ImpactResultV2>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (kind, result) = match reply {
         Reply::Result(r) => ("result", Some(r)),
@@ -140,7 +139,7 @@ fn reply_dict<'py>(py: Python<'py>, reply: &Reply<ImpactResult>) -> PyResult<Bou
     source.set_item("subject", ticket.source.subject)?;
     source.set_item("foot", foot_name(ticket.source.foot()))?;
     d.set_item("source", source)?;
-    let nan = ImpactResult {
+    let nan = ResultFields {
         qdot_plus: [f64::NAN; 5],
         kinetic_energy: f64::NAN,
         kinetic_energy_after: f64::NAN,
@@ -149,20 +148,14 @@ fn reply_dict<'py>(py: Python<'py>, reply: &Reply<ImpactResult>) -> PyResult<Bou
         effective_mass: f64::NAN,
         critical_friction: f64::NAN,
         impulse: [f64::NAN; 2],
-        ..ImpactResult::default()
+        friction_needed: None,
+        joint_impulse: [f64::NAN; 2],
+        slid: false,
+        slip_velocity: f64::NAN,
     };
     let (values, error, code) = match result {
-        Some(r) if r.is_ok() => (*r, None, Some(r.status)),
-        Some(r) => (
-            ImpactResult {
-                capture_time_ns: r.capture_time_ns,
-                compute_time_ns: r.compute_time_ns,
-                body_id: r.body_id,
-                ..nan
-            },
-            Some(error_message(r)),
-            Some(r.status),
-        ),
+        Some(r) if r.is_ok() => (ResultFields::from(r), None, Some(r.status)),
+        Some(r) => (nan, Some(error_message(r)), Some(r.status)),
         None => (nan, Some(LOST.to_string()), None),
     };
     d.set_item("status", if error.is_none() { "ok" } else { "error" })?;
@@ -179,15 +172,25 @@ fn reply_dict<'py>(py: Python<'py>, reply: &Reply<ImpactResult>) -> PyResult<Bou
     d.set_item("effective_mass", values.effective_mass)?;
     d.set_item("critical_friction", values.critical_friction)?;
     d.set_item("impulse", PyArray1::from_slice(py, &values.impulse))?;
+    d.set_item(
+        "friction_needed",
+        values.friction_needed.unwrap_or(f64::NAN),
+    )?;
+    d.set_item(
+        "joint_impulse",
+        PyArray1::from_slice(py, &values.joint_impulse),
+    )?;
+    d.set_item("slid", values.slid)?;
+    d.set_item("slip_velocity", values.slip_velocity)?;
     Ok(d)
 }
 
 /// The connection state: the client and the replies that [`PyClient::_evaluate`] received
 /// for touchdowns of [`PyClient::_submit`], kept for `recv`.
 struct Connection {
-    /// Version 1 of the wire: the paper's model, the results `footstrike.evaluate` gives.
-    client: Client<V1>,
-    stash: VecDeque<Reply<ImpactResult>>,
+    /// Version 2 of the wire: the touchdowns carry their model options.
+    client: Client,
+    stash: VecDeque<Reply<ImpactResultV2>>,
 }
 
 impl Connection {
@@ -195,7 +198,7 @@ impl Connection {
     fn next_reply(
         &mut self,
         timeout: Option<Duration>,
-    ) -> Result<Option<Reply<ImpactResult>>, ClientError> {
+    ) -> Result<Option<Reply<ImpactResultV2>>, ClientError> {
         if let Some(r) = self.stash.pop_front() {
             return Ok(Some(r));
         }
@@ -221,7 +224,7 @@ impl Connection {
         let outcome = (|| {
             while next < n || !waiting.is_empty() {
                 while next < n && self.client.in_flight() < self.client.max_in_flight() {
-                    let mut state: TouchdownState = inputs.state(next);
+                    let mut state = inputs.state(next);
                     state.body_id = body_id;
                     let ticket = self.client.submit(state)?;
                     waiting.insert(ticket, next);
@@ -232,7 +235,14 @@ impl Connection {
                     match r {
                         Reply::Result(ref result) => {
                             match waiting.remove(&Ticket::of_result(result)) {
-                                Some(i) => columns.set(i, result),
+                                Some(i) => columns.set(
+                                    i,
+                                    if result.is_ok() {
+                                        Ok(ResultFields::from(result))
+                                    } else {
+                                        Err(error_message(result))
+                                    },
+                                ),
                                 None => self.stash.push_back(r),
                             }
                         }
@@ -308,7 +318,6 @@ impl PyClient {
         subject: u16,
     ) -> PyResult<Self> {
         let mut builder = Client::builder(&prefix)
-            .wire::<V1>()
             .ready_timeout(duration("ready_timeout", ready_timeout)?)
             .max_in_flight(max_in_flight)
             .stall_timeout(duration("stall_timeout", stall_timeout)?);
@@ -377,8 +386,10 @@ impl PyClient {
         self.connection = None;
     }
 
-    /// The native round trip of `Client.evaluate`: rows as for the native `evaluate`.
-    #[pyo3(signature = (q, qdot, strike_index, body_id, timeout))]
+    /// The native round trip of `Client.evaluate`: rows and options as for the native
+    /// `evaluate`.
+    #[pyo3(signature = (q, qdot, strike_index, body_id, timeout, ankle, knee, leg, restitution, friction))]
+    #[allow(clippy::too_many_arguments)] // the Python signature, one argument per model option
     fn _evaluate<'py>(
         &mut self,
         py: Python<'py>,
@@ -387,12 +398,25 @@ impl PyClient {
         strike_index: PyReadonlyArray1<'py, f64>,
         body_id: u32,
         timeout: f64,
+        ankle: String,
+        knee: String,
+        leg: String,
+        restitution: PyReadonlyArray1<'py, f64>,
+        friction: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let timeout = duration("timeout", timeout)?;
+        let options = OptionArgs {
+            ankle,
+            knee,
+            leg,
+            restitution,
+            friction,
+        };
         let inputs = Inputs::new(
             matrix5("q", &q)?,
             matrix5("qdot", &qdot)?,
             vector("strike_index", &strike_index)?,
+            options.rows()?,
         )
         .map_err(PyValueError::new_err)?;
         let connection = self.connection(py)?;
@@ -402,16 +426,40 @@ impl PyClient {
     }
 
     /// The native `Client.submit`: one touchdown; returns its sequence number.
-    #[pyo3(signature = (q, qdot, strike_index, body_id, capture_time_ns))]
-    fn _submit(
+    #[pyo3(signature = (q, qdot, strike_index, body_id, capture_time_ns, ankle, knee, leg, restitution, friction))]
+    #[allow(clippy::too_many_arguments)] // the Python signature, one argument per model option
+    fn _submit<'py>(
         &mut self,
-        py: Python<'_>,
-        q: PyReadonlyArray1<'_, f64>,
-        qdot: PyReadonlyArray1<'_, f64>,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qdot: PyReadonlyArray1<'py, f64>,
         strike_index: f64,
         body_id: u32,
         capture_time_ns: u64,
+        ankle: String,
+        knee: String,
+        leg: String,
+        restitution: PyReadonlyArray1<'py, f64>,
+        friction: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<u64> {
+        let options = OptionArgs {
+            ankle,
+            knee,
+            leg,
+            restitution,
+            friction,
+        };
+        let options = options.rows()?;
+        if options.restitution.len() != 1 || options.friction.is_some_and(|f| f.len() != 1) {
+            return Err(PyValueError::new_err(
+                "restitution and friction take one value for one touchdown",
+            ));
+        }
+        let options = ModelOptions {
+            restitution: options.restitution[0],
+            friction: options.friction.map(|f| f[0]),
+            ..options.shared
+        };
         let row = |name: &str, a: &PyReadonlyArray1<'_, f64>| -> PyResult<[f64; 5]> {
             vector(name, a)?.try_into().map_err(|_| {
                 PyValueError::new_err(format!(
@@ -419,13 +467,14 @@ impl PyClient {
                 ))
             })
         };
-        let mut state = TouchdownState::new(
+        let mut state = TouchdownStateV2::new(
             SourceId::default(),
             0,
             strike_index,
             row("q", &q)?,
             row("qdot", &qdot)?,
-        );
+        )
+        .with_options(options);
         state.body_id = body_id;
         state.capture_time_ns = capture_time_ns;
         let connection = self.connection(py)?;

@@ -1,31 +1,58 @@
 //! Touchdowns in and results out as columns: the layout numpy hands over and gets back.
 //!
-//! [`Inputs`] reads row `i` of `q` (N x 5), `qdot` (N x 5) and the strike index (N), each of
-//! which may also hold a single row that every touchdown shares (numpy-style broadcasting of
-//! length 1). [`Columns`] holds one column per field of `footstrike eval`'s output line, in the
+//! [`Inputs`] reads row `i` of `q` (N x 5), `qdot` (N x 5), the strike index (N) and the
+//! model options ([`RowOptions`]: restitution and friction per row), each of which may also
+//! hold a single row that every touchdown shares (numpy-style broadcasting of length 1). [`Columns`] holds one column per field of `footstrike eval`'s output line, in the
 //! same units, with NaN in the rows that were rejected; the rejected rows' messages are kept
 //! apart, by row.
 
-use footstrike_msgs::json::error_message;
-use footstrike_msgs::{ImpactResult, SourceId, TouchdownState};
+use footstrike_model::{ImpactOptions, Touchdown};
+use footstrike_msgs::json::ResultFields;
+use footstrike_msgs::{ModelOptions, SourceId, TouchdownStateV2};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Touchdowns as borrowed columns, `q` and `qdot` row-major with 5 values a row.
+/// The model options of the rows: the joints and the leg shared by all, the restitution and
+/// the floor friction per row (one value for all, or N).
+#[derive(Debug, Clone, Copy)]
+pub struct RowOptions<'a> {
+    /// The ankle, knee and leg of every row (its restitution and friction are replaced by
+    /// the rows' own).
+    pub shared: ModelOptions,
+    /// The coefficient of restitution, 1 or N values.
+    pub restitution: &'a [f64],
+    /// The floor friction, 1 or N values; `None`: the contact never slips (the paper).
+    pub friction: Option<&'a [f64]>,
+}
+
+/// Touchdowns as borrowed columns, `q` and `qdot` row-major with 5 values a row, and their
+/// model options.
 #[derive(Debug, Clone, Copy)]
 pub struct Inputs<'a> {
     q: &'a [f64],
     qdot: &'a [f64],
     strike_index: &'a [f64],
+    options: RowOptions<'a>,
     rows: usize,
+}
+
+/// Row `i` of a column of 1 (shared) or N values.
+#[inline]
+fn pick(column: &[f64], i: usize) -> f64 {
+    column[if column.len() == 1 { 0 } else { i }]
 }
 
 impl<'a> Inputs<'a> {
     /// Checks the shapes: each input has either one row or the same number `N` of rows as the
     /// others that have more than one.
-    pub fn new(q: &'a [f64], qdot: &'a [f64], strike_index: &'a [f64]) -> Result<Self, String> {
+    pub fn new(
+        q: &'a [f64],
+        qdot: &'a [f64],
+        strike_index: &'a [f64],
+        options: RowOptions<'a>,
+    ) -> Result<Self, String> {
         for (name, v) in [("q", q), ("qdot", qdot)] {
             if v.len() % 5 != 0 {
                 return Err(format!(
@@ -34,12 +61,17 @@ impl<'a> Inputs<'a> {
                 ));
             }
         }
-        let counts = [
+        let mut counts = vec![
             ("q", q.len() / 5),
             ("qdot", qdot.len() / 5),
             ("strike_index", strike_index.len()),
+            ("restitution", options.restitution.len()),
         ];
-        // numpy's rule: lengths that are not 1 must agree, and give the number of rows.
+        if let Some(f) = options.friction {
+            counts.push(("friction", f.len()));
+        }
+        // numpy's rule: lengths that are not 1 must agree, and give the number of rows (0
+        // included: no rows give no results).
         let rows = counts.iter().map(|c| c.1).find(|n| *n != 1).unwrap_or(1);
         if let Some((name, n)) = counts.iter().find(|(_, n)| *n != 1 && *n != rows) {
             let shapes: Vec<String> = counts.iter().map(|(k, n)| format!("{k}: {n}")).collect();
@@ -53,6 +85,7 @@ impl<'a> Inputs<'a> {
             q,
             qdot,
             strike_index,
+            options,
             rows,
         })
     }
@@ -62,38 +95,76 @@ impl<'a> Inputs<'a> {
         self.rows
     }
 
-    /// The touchdown of row `i` as the message `footstrike eval` builds for an input line
-    /// (default body, sequence = row).
-    pub fn state(&self, i: usize) -> TouchdownState {
-        let pick = |len: usize| if len == 1 { 0 } else { i };
-        let q = pick(self.q.len() / 5) * 5;
-        let qd = pick(self.qdot.len() / 5) * 5;
-        let mut state = TouchdownState::new(
+    /// The touchdown of row `i`, as `footstrike eval` reads it from an input line.
+    #[inline]
+    pub fn touchdown(&self, i: usize) -> Touchdown {
+        let row = |v: &[f64]| {
+            let k = if v.len() == 5 { 0 } else { i * 5 };
+            let mut out = [0.0; 5];
+            out.copy_from_slice(&v[k..k + 5]);
+            out
+        };
+        Touchdown::new(row(self.q), row(self.qdot), pick(self.strike_index, i))
+    }
+
+    /// The model options of row `i`, as a message or an input line carries them.
+    #[inline]
+    pub fn options(&self, i: usize) -> ModelOptions {
+        ModelOptions {
+            restitution: pick(self.options.restitution, i),
+            friction: self.options.friction.map(|f| pick(f, i)),
+            ..self.options.shared
+        }
+    }
+
+    /// The model's options of row `i`.
+    #[inline]
+    pub fn impact_options(&self, i: usize) -> ImpactOptions {
+        ImpactOptions::from(self.options(i))
+    }
+
+    /// The touchdown of row `i` as the version-2 message `footstrike send` builds for an
+    /// input line (default body, sequence = row, the row's options).
+    pub fn state(&self, i: usize) -> TouchdownStateV2 {
+        let t = self.touchdown(i);
+        TouchdownStateV2::new(
             SourceId::default(),
             i as u64,
-            self.strike_index[pick(self.strike_index.len())],
-            [0.0; 5],
-            [0.0; 5],
-        );
-        state.q.copy_from_slice(&self.q[q..q + 5]);
-        state.qdot.copy_from_slice(&self.qdot[qd..qd + 5]);
-        state
+            t.strike_index,
+            t.q.into(),
+            t.qdot.into(),
+        )
+        .with_options(self.options(i))
     }
 }
 
-/// One column per result field, `rows` rows. Every row is to be set once, with a result
-/// ([`Rows::set`]) or without one ([`Rows::set_missing`]); until then its fields are zero.
+/// The numeric result columns: name, values per row.
+const WIDTHS: [(&str, usize); 11] = [
+    ("qdot_plus", 5),
+    ("kinetic_energy", 1),
+    ("kinetic_energy_after", 1),
+    ("cmske", 1),
+    ("cmske_ratio", 1),
+    ("effective_mass", 1),
+    ("critical_friction", 1),
+    ("impulse", 2),
+    ("friction_needed", 1),
+    ("joint_impulse", 2),
+    ("slip_velocity", 1),
+];
+
+/// One column per result field of `footstrike eval`'s output line, `rows` rows, in the same
+/// units; a rejected row has NaN in its numeric fields and its message kept apart. A row the
+/// model evaluated whose `friction_needed` is `null` in `eval`'s line (the sticking impulse
+/// does not press the foot on the ground) has NaN there. Every row is to be set once, with a
+/// result ([`Rows::set`]) or without one ([`Rows::set_missing`]); until then its fields are
+/// zero.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
     rows: usize,
-    qdot_plus: Vec<f64>,
-    kinetic_energy: Vec<f64>,
-    kinetic_energy_after: Vec<f64>,
-    cmske: Vec<f64>,
-    cmske_ratio: Vec<f64>,
-    effective_mass: Vec<f64>,
-    critical_friction: Vec<f64>,
-    impulse: Vec<f64>,
+    /// The columns of [`WIDTHS`], in its order.
+    numbers: [Vec<f64>; 11],
+    slid: Vec<bool>,
     ok: Vec<bool>,
     /// `(row, message)` of every row that has no result, in row order.
     errors: Vec<(usize, String)>,
@@ -104,17 +175,10 @@ impl Columns {
     /// untouched, so the first write to each page, the costly part of filling a large column,
     /// happens where the rows are set, on as many threads as set them.
     pub fn new(rows: usize) -> Self {
-        let zeros = |k: usize| vec![0.0; rows * k];
         Columns {
             rows,
-            qdot_plus: zeros(5),
-            kinetic_energy: zeros(1),
-            kinetic_energy_after: zeros(1),
-            cmske: zeros(1),
-            cmske_ratio: zeros(1),
-            effective_mass: zeros(1),
-            critical_friction: zeros(1),
-            impulse: zeros(2),
+            numbers: WIDTHS.map(|(_, k)| vec![0.0; rows * k]),
+            slid: vec![false; rows],
             ok: vec![false; rows],
             errors: Vec::new(),
         }
@@ -122,16 +186,11 @@ impl Columns {
 
     /// All rows, writable, as one [`Rows`] starting at row 0.
     pub fn rows_mut(&mut self) -> Rows<'_> {
+        let [a, b, c, d, e, f, g, h, i, j, k] = &mut self.numbers;
         Rows {
             start: 0,
-            qdot_plus: &mut self.qdot_plus,
-            kinetic_energy: &mut self.kinetic_energy,
-            kinetic_energy_after: &mut self.kinetic_energy_after,
-            cmske: &mut self.cmske,
-            cmske_ratio: &mut self.cmske_ratio,
-            effective_mass: &mut self.effective_mass,
-            critical_friction: &mut self.critical_friction,
-            impulse: &mut self.impulse,
+            numbers: [a, b, c, d, e, f, g, h, i, j, k].map(|v| v.as_mut_slice()),
+            slid: &mut self.slid,
             ok: &mut self.ok,
         }
     }
@@ -150,44 +209,31 @@ impl Columns {
         }
     }
 
-    /// Sets row `i` from a result and records its message when it was rejected.
-    pub fn set(&mut self, i: usize, r: &ImpactResult) {
-        if let Some(message) = self.rows_mut().set(i, r) {
-            self.push_error(i, message);
+    /// Sets row `i` from a result, or records its message when it was rejected.
+    pub fn set(&mut self, i: usize, outcome: Result<ResultFields, String>) {
+        match outcome {
+            Ok(fields) => self.rows_mut().set(i, &fields),
+            Err(message) => self.push_error(i, message),
         }
     }
 
-    /// The columns as a dict of numpy arrays (`qdot_plus` N x 5, `impulse` N x 2, the others
-    /// N), plus `ok` (bool, N) and `errors` (`{row: message}`), for the Python side to shape.
+    /// The columns as a dict of numpy arrays (`qdot_plus` N x 5, `impulse` and
+    /// `joint_impulse` N x 2, the others N), plus `ok` (bool, N) and `errors`
+    /// (`{row: message}`), for the Python side to shape.
     pub fn into_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let n = self.rows;
-        let matrix = |v: Vec<f64>, k: usize| {
-            Array2::from_shape_vec((n, k), v)
-                .expect("a column has rows x width values")
-                .into_pyarray(py)
-        };
         d.set_item("rows", n)?;
-        d.set_item("qdot_plus", matrix(self.qdot_plus, 5))?;
-        d.set_item(
-            "kinetic_energy",
-            PyArray1::from_vec(py, self.kinetic_energy),
-        )?;
-        d.set_item(
-            "kinetic_energy_after",
-            PyArray1::from_vec(py, self.kinetic_energy_after),
-        )?;
-        d.set_item("cmske", PyArray1::from_vec(py, self.cmske))?;
-        d.set_item("cmske_ratio", PyArray1::from_vec(py, self.cmske_ratio))?;
-        d.set_item(
-            "effective_mass",
-            PyArray1::from_vec(py, self.effective_mass),
-        )?;
-        d.set_item(
-            "critical_friction",
-            PyArray1::from_vec(py, self.critical_friction),
-        )?;
-        d.set_item("impulse", matrix(self.impulse, 2))?;
+        for ((name, k), values) in WIDTHS.into_iter().zip(self.numbers) {
+            if k == 1 {
+                d.set_item(name, PyArray1::from_vec(py, values))?;
+            } else {
+                let m = Array2::from_shape_vec((n, k), values)
+                    .expect("a column has rows x width values");
+                d.set_item(name, m.into_pyarray(py))?;
+            }
+        }
+        d.set_item("slid", PyArray1::from_vec(py, self.slid))?;
         d.set_item("ok", PyArray1::from_vec(py, self.ok))?;
         let errors = PyDict::new(py);
         for (i, message) in self.errors {
@@ -203,14 +249,8 @@ impl Columns {
 #[derive(Debug)]
 pub struct Rows<'a> {
     start: usize,
-    qdot_plus: &'a mut [f64],
-    kinetic_energy: &'a mut [f64],
-    kinetic_energy_after: &'a mut [f64],
-    cmske: &'a mut [f64],
-    cmske_ratio: &'a mut [f64],
-    effective_mass: &'a mut [f64],
-    critical_friction: &'a mut [f64],
-    impulse: &'a mut [f64],
+    numbers: [&'a mut [f64]; 11],
+    slid: &'a mut [bool],
     ok: &'a mut [bool],
 }
 
@@ -227,38 +267,26 @@ impl<'a> Rows<'a> {
 
     /// The first `at` rows and the rest.
     pub fn split_at(self, at: usize) -> (Rows<'a>, Rows<'a>) {
-        let (qp0, qp1) = self.qdot_plus.split_at_mut(at * 5);
-        let (ke0, ke1) = self.kinetic_energy.split_at_mut(at);
-        let (ka0, ka1) = self.kinetic_energy_after.split_at_mut(at);
-        let (c0, c1) = self.cmske.split_at_mut(at);
-        let (cr0, cr1) = self.cmske_ratio.split_at_mut(at);
-        let (me0, me1) = self.effective_mass.split_at_mut(at);
-        let (mu0, mu1) = self.critical_friction.split_at_mut(at);
-        let (im0, im1) = self.impulse.split_at_mut(at * 2);
+        let mut head: [&'a mut [f64]; 11] = Default::default();
+        let mut tail: [&'a mut [f64]; 11] = Default::default();
+        for (c, column) in self.numbers.into_iter().enumerate() {
+            let (h, t) = column.split_at_mut(at * WIDTHS[c].1);
+            head[c] = h;
+            tail[c] = t;
+        }
+        let (slid0, slid1) = self.slid.split_at_mut(at);
         let (ok0, ok1) = self.ok.split_at_mut(at);
         (
             Rows {
                 start: self.start,
-                qdot_plus: qp0,
-                kinetic_energy: ke0,
-                kinetic_energy_after: ka0,
-                cmske: c0,
-                cmske_ratio: cr0,
-                effective_mass: me0,
-                critical_friction: mu0,
-                impulse: im0,
+                numbers: head,
+                slid: slid0,
                 ok: ok0,
             },
             Rows {
                 start: self.start + at,
-                qdot_plus: qp1,
-                kinetic_energy: ke1,
-                kinetic_energy_after: ka1,
-                cmske: c1,
-                cmske_ratio: cr1,
-                effective_mass: me1,
-                critical_friction: mu1,
-                impulse: im1,
+                numbers: tail,
+                slid: slid1,
                 ok: ok1,
             },
         )
@@ -278,42 +306,35 @@ impl<'a> Rows<'a> {
         out
     }
 
-    /// Sets row `i` (of the whole [`Columns`]) from a result: the fields of an evaluated
-    /// result, or, for a rejected one, NaN, and its message returned, the text
-    /// `footstrike eval` prints for it.
-    pub fn set(&mut self, i: usize, r: &ImpactResult) -> Option<String> {
+    /// Sets row `i` (of the whole [`Columns`]) from the fields of an evaluated result, the
+    /// fields of `footstrike eval`'s `"ok"` line.
+    #[inline]
+    pub fn set(&mut self, i: usize, r: &ResultFields) {
         let k = i - self.start;
-        if !r.is_ok() {
-            self.set_missing(i);
-            return Some(error_message(r));
-        }
-        self.qdot_plus[k * 5..k * 5 + 5].copy_from_slice(&r.qdot_plus);
-        self.kinetic_energy[k] = r.kinetic_energy;
-        self.kinetic_energy_after[k] = r.kinetic_energy_after;
-        self.cmske[k] = r.cmske;
-        self.cmske_ratio[k] = r.cmske_ratio;
-        self.effective_mass[k] = r.effective_mass;
-        self.critical_friction[k] = r.critical_friction;
-        self.impulse[k * 2..k * 2 + 2].copy_from_slice(&r.impulse);
+        let [qp, t, tp, tc, ratio, me, mu, imp, need, joint, slip] = &mut self.numbers;
+        qp[k * 5..k * 5 + 5].copy_from_slice(&r.qdot_plus);
+        t[k] = r.kinetic_energy;
+        tp[k] = r.kinetic_energy_after;
+        tc[k] = r.cmske;
+        ratio[k] = r.cmske_ratio;
+        me[k] = r.effective_mass;
+        mu[k] = r.critical_friction;
+        imp[k * 2..k * 2 + 2].copy_from_slice(&r.impulse);
+        need[k] = r.friction_needed.unwrap_or(f64::NAN);
+        joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
+        slip[k] = r.slip_velocity;
+        self.slid[k] = r.slid;
         self.ok[k] = true;
-        None
     }
 
-    /// Row `i` has no result: NaN in every numeric field, not ok.
+    /// Row `i` has no result: NaN in every numeric field, not ok, not slid.
     pub fn set_missing(&mut self, i: usize) {
         let k = i - self.start;
-        self.qdot_plus[k * 5..k * 5 + 5].fill(f64::NAN);
-        for column in [
-            &mut *self.kinetic_energy,
-            &mut *self.kinetic_energy_after,
-            &mut *self.cmske,
-            &mut *self.cmske_ratio,
-            &mut *self.effective_mass,
-            &mut *self.critical_friction,
-        ] {
-            column[k] = f64::NAN;
+        for (c, column) in self.numbers.iter_mut().enumerate() {
+            let w = WIDTHS[c].1;
+            column[k * w..k * w + w].fill(f64::NAN);
         }
-        self.impulse[k * 2..k * 2 + 2].fill(f64::NAN);
+        self.slid[k] = false;
         self.ok[k] = false;
     }
 }

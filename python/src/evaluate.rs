@@ -1,7 +1,8 @@
 //! `evaluate`: the impact model over N touchdowns, on all cores, without the GIL.
 
-use footstrike::evaluation::impact_result;
-use footstrike_model::Body;
+use footstrike::evaluation::{error_message, result_fields};
+use footstrike_model::{Body, evaluate_with};
+use footstrike_msgs::{JointSetting, LegSetting, ModelOptions};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,16 +10,17 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use crate::body::PyBody;
-use crate::columns::{Columns, Inputs, Rows};
+use crate::columns::{Columns, Inputs, RowOptions, Rows};
 
 /// Rows per task of the parallel loop. Fewer than two tasks' worth run on the calling thread:
 /// one evaluation takes about 0.1 us, so a task of 4096 rows (about 0.4 ms) outweighs handing
 /// it to another thread many times over.
 const CHUNK: usize = 4096;
 
-/// Every row of `inputs` through [`impact_result`] with `body`: the same call, on the same
-/// message, as `footstrike eval` makes for an input line, so each row's numbers and error text
-/// are those of `eval`'s output line.
+/// Every row of `inputs` through [`evaluate_with`] with `body` and the row's options: the
+/// call `footstrike eval` makes for an input line, its report formatted by the same
+/// [`result_fields`] and its rejection worded by the same [`error_message`], so each row's
+/// numbers and error text are those of `eval`'s output line.
 pub fn evaluate_columns(inputs: &Inputs<'_>, body: &Body) -> Columns {
     let n = inputs.rows();
     let mut columns = Columns::new(n);
@@ -40,9 +42,12 @@ pub fn evaluate_columns(inputs: &Inputs<'_>, body: &Body) -> Columns {
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
     for i in rows.start()..rows.start() + rows.len() {
-        let r = impact_result(&inputs.state(i), Some(body), 0);
-        if let Some(message) = rows.set(i, &r) {
-            errors.push((i, message));
+        match evaluate_with(body, &inputs.touchdown(i), &inputs.impact_options(i)) {
+            Ok(report) => rows.set(i, &result_fields(&report)),
+            Err(e) => {
+                rows.set_missing(i);
+                errors.push((i, error_message(&e)));
+            }
         }
     }
     errors
@@ -66,23 +71,88 @@ pub fn vector<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a 
         .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
 }
 
-/// The native `evaluate`: `q`, `qdot` (N x 5 or 1 x 5, float64, C-contiguous) and the strike
-/// index (N or 1) to raw result columns (see [`Columns::into_py`]); `footstrike.evaluate`
-/// shapes them. The GIL is released while the rows are evaluated.
+/// The model options as the Python side passes them: the joints' and the leg's names (as
+/// `footstrike eval` spells them), the restitution (1 or N values) and the floor friction
+/// (1 or N values, or `None`: the contact never slips). A name that is not a setting is a
+/// `ValueError` naming the valid ones; the numbers are the model's to check, row by row, as
+/// for an `eval` input line.
+pub struct OptionArgs<'py> {
+    /// `"free"` or `"locked"`.
+    pub ankle: String,
+    /// `"free"` or `"locked"`.
+    pub knee: String,
+    /// `"full"` or `"foot-shank"`.
+    pub leg: String,
+    /// Coefficient of restitution per row.
+    pub restitution: PyReadonlyArray1<'py, f64>,
+    /// Floor friction per row.
+    pub friction: Option<PyReadonlyArray1<'py, f64>>,
+}
+
+impl<'py> OptionArgs<'py> {
+    /// The options of the rows, borrowing the arrays.
+    pub fn rows(&self) -> PyResult<RowOptions<'_>> {
+        let joint = |name: &str, value: &str| {
+            JointSetting::from_name(value).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "{name} must be \"free\" or \"locked\", found {value:?}"
+                ))
+            })
+        };
+        let leg = LegSetting::from_name(&self.leg).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "leg must be \"full\" or \"foot-shank\", found {:?}",
+                self.leg
+            ))
+        })?;
+        Ok(RowOptions {
+            shared: ModelOptions {
+                ankle: joint("ankle", &self.ankle)?,
+                knee: joint("knee", &self.knee)?,
+                leg,
+                ..ModelOptions::PAPER
+            },
+            restitution: vector("restitution", &self.restitution)?,
+            friction: self
+                .friction
+                .as_ref()
+                .map(|f| vector("friction", f))
+                .transpose()?,
+        })
+    }
+}
+
+/// The native `evaluate`: `q`, `qdot` (N x 5 or 1 x 5, float64, C-contiguous), the strike
+/// index (N or 1) and the model options to raw result columns (see [`Columns::into_py`]);
+/// `footstrike.evaluate` shapes them. The GIL is released while the rows are evaluated.
 #[pyfunction]
-#[pyo3(signature = (q, qdot, strike_index, body=None))]
+#[pyo3(signature = (q, qdot, strike_index, body, ankle, knee, leg, restitution, friction))]
+#[allow(clippy::too_many_arguments)] // the Python signature, one argument per model option
 pub fn evaluate<'py>(
     py: Python<'py>,
     q: PyReadonlyArray2<'py, f64>,
     qdot: PyReadonlyArray2<'py, f64>,
     strike_index: PyReadonlyArray1<'py, f64>,
     body: Option<PyRef<'py, PyBody>>,
+    ankle: String,
+    knee: String,
+    leg: String,
+    restitution: PyReadonlyArray1<'py, f64>,
+    friction: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let body = body.map_or_else(Body::table_1, |b| b.body);
+    let options = OptionArgs {
+        ankle,
+        knee,
+        leg,
+        restitution,
+        friction,
+    };
     let inputs = Inputs::new(
         matrix5("q", &q)?,
         matrix5("qdot", &qdot)?,
         vector("strike_index", &strike_index)?,
+        options.rows()?,
     )
     .map_err(PyValueError::new_err)?;
     let columns = py.detach(|| evaluate_columns(&inputs, &body));

@@ -11,7 +11,7 @@ import pytest
 
 import footstrike
 from conftest import unique_prefix
-from test_evaluate import SCALARS, bits, touchdowns, with_bad_rows
+from test_evaluate import SCALARS, VARIANTS, bits, touchdowns, with_bad_rows
 
 
 def assert_same_result(a: dict, b: dict) -> None:
@@ -95,7 +95,8 @@ def test_no_daemon_is_a_clear_error():
         footstrike.Client(unique_prefix("x"), ready_timeout=-1)
 
 
-# Another footstrike version's touchdown service: another layout under another type name. It
+# Another footstrike version's touchdown service (on the version-2 name the client opens):
+# another layout under another type name. It
 # runs in a process of its own, as another version would: iceoryx2's Python package and the
 # iceoryx2 inside footstrike are two copies of the library, and in one process they do not
 # see each other's services as another process does.
@@ -107,10 +108,10 @@ class OtherTouchdown(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "footstrike::TouchdownState@2"
+        return "footstrike::TouchdownStateV2@9"
 
 node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
-name = iox2.ServiceName.new(sys.argv[1] + "/touchdown")
+name = iox2.ServiceName.new(sys.argv[1] + "/v2/touchdown")
 service = node.service_builder(name).publish_subscribe(OtherTouchdown).open_or_create()
 print("ready", flush=True)
 sys.stdin.read()
@@ -130,7 +131,7 @@ def test_an_incompatible_service_is_a_clear_error():
         assert other.stdout.readline().strip() == "ready"
         with pytest.raises(footstrike.IncompatibleServiceError) as e:
             footstrike.Client(prefix, ready_timeout=0.5)
-        assert e.value.service == f"{prefix}/touchdown"
+        assert e.value.service == f"{prefix}/v2/touchdown"
         assert e.value.kind == "Incompatible"
         assert "same footstrike version" in str(e.value)
         assert isinstance(e.value, footstrike.ServiceOpenError)
@@ -145,3 +146,27 @@ def test_a_closed_client_says_so(daemon):
     assert client.closed
     with pytest.raises(footstrike.ClientError, match="closed"):
         client.evaluate([0.0] * 5, [0.0, -1.0, 0.0, 0.0, 0.0], 0.0)
+
+
+def test_model_options_pass_through_the_daemon(daemon):
+    # The client speaks version 2 of the wire: each touchdown carries its options, and the
+    # daemon's result is the library's, bit for bit, for every variant and every bad value.
+    q, qdot, s = touchdowns(300, seed=21)
+    restitution = np.linspace(0.0, 1.2, 300)  # the last rows out of range: their own errors
+    with footstrike.Client(daemon.prefix, ready_timeout=30) as client:
+        for options in VARIANTS:
+            remote = client.evaluate(q, qdot, s, timeout=30, **options)
+            assert_same_result(remote, footstrike.evaluate(q, qdot, s, **options))
+        remote = client.evaluate(q, qdot, s, timeout=30, ankle="locked", restitution=restitution)
+        local = footstrike.evaluate(q, qdot, s, ankle="locked", restitution=restitution)
+        assert_same_result(remote, local)
+        assert (remote["status"][restitution > 1.0] == "error").all()
+        client.submit(q[0], qdot[0], s[0], friction=0.05, knee="locked")
+        (reply,) = list(client.results(timeout=30))
+        one = footstrike.evaluate(q[0], qdot[0], s[0], friction=0.05, knee="locked")
+        for key in footstrike.RESULT_KEYS:
+            assert (bits(reply[key]) == bits(one[key])).all(), key
+        with pytest.raises(TypeError, match="'stiffness'"):
+            client.evaluate(q, qdot, s, stiffness=1.0)
+        with pytest.raises(ValueError, match="restitution and friction take one value"):
+            client.submit(q[0], qdot[0], s[0], restitution=[0.1, 0.2])

@@ -10,7 +10,25 @@ import pytest
 import footstrike
 from conftest import run_eval
 
-SCALARS = [k for k in footstrike.RESULT_KEYS if k not in ("qdot_plus", "impulse")]
+#: Result keys of one number per row.
+SCALARS = [
+    k for k in footstrike.RESULT_KEYS if k not in ("qdot_plus", "impulse", "joint_impulse", "slid")
+]
+
+#: The paper's results of one number per row (a version-1 wire result carries these).
+PAPER_SCALARS = [k for k in SCALARS if k in footstrike.PAPER_RESULT_KEYS]
+
+#: Model variants, as keyword arguments of `footstrike.evaluate` and keys of an `eval` line.
+VARIANTS = [
+    {"ankle": "locked"},
+    {"ankle": "locked", "knee": "locked"},
+    {"knee": "locked", "restitution": 0.5},
+    {"restitution": 0.3},
+    {"friction": 0.2},
+    {"friction": 0.8, "ankle": "locked"},
+    {"leg": "foot-shank"},
+    {"leg": "foot-shank", "restitution": 1.0, "friction": 0.1},
+]
 
 
 def touchdowns(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -56,17 +74,29 @@ def assert_rows_equal_eval(result: dict, expected: list[dict]) -> None:
             assert result["error"][i] is None
             for key in SCALARS:
                 assert bits(result[key][i]) == bits(line[key]), (i, key)
-            assert (bits(result["qdot_plus"][i]) == bits(line["qdot_plus"])).all(), i
-            assert (bits(result["impulse"][i]) == bits(line["impulse"])).all(), i
+            for key in ("qdot_plus", "impulse", "joint_impulse"):
+                assert (bits(result[key][i]) == bits(line[key])).all(), (i, key)
+            assert result["slid"][i] == line["slid"], i
         else:
             assert result["error"][i] == line["error"], i
             assert all(math.isnan(result[k][i]) for k in SCALARS), i
             assert np.isnan(result["qdot_plus"][i]).all() and np.isnan(result["impulse"][i]).all()
 
 
-def eval_lines(q, qdot, s) -> list[dict]:
+def eval_lines(q, qdot, s, **options) -> list[dict]:
+    """`eval`'s input lines; an option given as an array is that row's value."""
+
+    def value(v, i):
+        return float(v[i]) if np.ndim(v) == 1 else v
+
     return [
-        {"id": i, "strike_index": float(s[i]), "q": q[i].tolist(), "qdot": qdot[i].tolist()}
+        {
+            "id": i,
+            "strike_index": float(s[i]),
+            "q": q[i].tolist(),
+            "qdot": qdot[i].tolist(),
+            **{k: value(v, i) for k, v in options.items()},
+        }
         for i in range(len(s))
     ]
 
@@ -108,8 +138,9 @@ def test_a_single_touchdown_gives_scalars(footstrike_bin):
     r = footstrike.evaluate(q, qdot, 0.0)
     assert set(r) == set(footstrike.RESULT_KEYS) | {"status", "error"}
     assert r["status"] == "ok" and r["error"] is None
-    assert isinstance(r["cmske_ratio"], float)
+    assert isinstance(r["cmske_ratio"], float) and isinstance(r["slid"], bool)
     assert r["qdot_plus"].shape == (5,) and r["impulse"].shape == (2,)
+    assert r["joint_impulse"].shape == (2,)
     assert abs(r["cmske_ratio"] - 0.925) < 0.001
     (line,) = run_eval(footstrike_bin, [{"id": 0, "strike_index": 0.0, "q": q, "qdot": qdot}])
     for key in SCALARS:
@@ -163,11 +194,85 @@ def test_shapes_are_checked():
 
 
 def test_unknown_options_name_the_option():
-    with pytest.raises(TypeError, match="'restitution'"):
-        footstrike.evaluate(np.zeros(5), [0, -1, 0, 0, 0], 0.0, restitution=0.3)
     with pytest.raises(TypeError, match="'locked_joints'"):
         footstrike.evaluate(np.zeros(5), [0, -1, 0, 0, 0], 0.0, locked_joints=["ankle"])
-    assert footstrike.MODEL_OPTIONS == frozenset()
+    assert set(footstrike.MODEL_OPTIONS) == {"ankle", "knee", "leg", "restitution", "friction"}
+
+
+def test_option_settings_are_checked():
+    td = (np.zeros(5), [0, -1, 0, 0, 0], 0.0)
+    with pytest.raises(ValueError, match='ankle must be "free" or "locked", found "stiff"'):
+        footstrike.evaluate(*td, ankle="stiff")
+    with pytest.raises(ValueError, match='leg must be "full" or "foot-shank"'):
+        footstrike.evaluate(*td, leg="thigh")
+    with pytest.raises(ValueError, match="knee must be a str"):
+        footstrike.evaluate(*td, knee=True)
+    with pytest.raises(ValueError, match="restitution has 3 rows"):
+        footstrike.evaluate(np.zeros((4, 5)), [0, -1, 0, 0, 0], 0.0, restitution=[0, 0.1, 0.2])
+    # numpy's broadcasting: one row beside none gives none.
+    assert footstrike.evaluate(*td, friction=[])["cmske"].shape == (0,)
+    # Values out of the model's range are the row's error, worded as `eval` words them.
+    r = footstrike.evaluate(*td, restitution=1.5)
+    assert r["status"] == "error" and "restitution" in r["error"]
+    r = footstrike.evaluate(*td, friction=-0.1)
+    assert r["status"] == "error" and "friction" in r["error"]
+
+
+@pytest.mark.parametrize("options", VARIANTS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()))
+def test_variants_equal_eval_bit_for_bit(footstrike_bin, options):
+    q, qdot, s = with_bad_rows(*touchdowns(300, seed=31))
+    result = footstrike.evaluate(q, qdot, s, **options)
+    assert_rows_equal_eval(result, run_eval(footstrike_bin, eval_lines(q, qdot, s, **options)))
+    paper = footstrike.evaluate(q, qdot, s)
+    ok = result["status"] == "ok"
+    assert not np.array_equal(paper["cmske"][ok], result["cmske"][ok]), "the option had no effect"
+
+
+def test_options_per_row_equal_eval_bit_for_bit(footstrike_bin):
+    # 20 000 rows: the parallel path. Restitution and friction per row, with out-of-range
+    # values in some rows (their own errors, the other rows unaffected).
+    n = 20_000
+    q, qdot, s = touchdowns(n, seed=32)
+    rng = np.random.default_rng(33)
+    restitution = rng.uniform(0.0, 1.0, n)
+    friction = rng.uniform(0.0, 1.0, n)
+    restitution[5], friction[9] = 1.25, -0.5
+    result = footstrike.evaluate(q, qdot, s, ankle="locked", restitution=restitution, friction=friction)
+    lines = eval_lines(q, qdot, s, ankle="locked", restitution=restitution, friction=friction)
+    assert_rows_equal_eval(result, run_eval(footstrike_bin, lines))
+    assert list(np.flatnonzero(result["status"] == "error")) == [5, 9]
+    assert result["slid"].any() and not result["slid"].all()
+
+
+@pytest.mark.parametrize("options", VARIANTS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()))
+def test_variants_keep_the_energy_balance(options):
+    # Invariants of every variant: T - T+ = T_c; the impact never adds energy (Poisson
+    # restitution and Coulomb friction dissipate or keep it); the impulse lies in the friction
+    # cone when there is a floor friction; a locked joint keeps its relative rate. A locked
+    # joint that was turning does work (docs/variants.md), so the locked joints are at rest
+    # relative to their neighbours here, as "locked at touchdown" reads.
+    q, qdot, s = touchdowns(2000, seed=34)
+    if options.get("ankle") == "locked":
+        qdot[:, 2] = -qdot[:, 3]  # alphadot + betadot = 0
+    if options.get("knee") == "locked":
+        qdot[:, 4] = qdot[:, 3]  # betadot - gammadot = 0
+    r = footstrike.evaluate(q, qdot, s, **options)
+    ok = r["status"] == "ok"
+    assert ok.mean() > 0.9
+    T, Tp, Tc = r["kinetic_energy"][ok], r["kinetic_energy_after"][ok], r["cmske"][ok]
+    assert np.allclose(T - Tp, Tc, rtol=1e-9, atol=1e-9 * T.max())
+    assert (Tp <= T * (1 + 1e-9)).all()
+    impulse = r["impulse"][ok]
+    if "friction" in options:
+        mu = options["friction"]
+        assert (np.abs(impulse[:, 0]) <= mu * impulse[:, 1] * (1 + 1e-9) + 1e-12).all()
+    qp, qd = r["qdot_plus"][ok], qdot[ok]
+    if options.get("ankle") == "locked":
+        assert np.allclose(qp[:, 2] + qp[:, 3], qd[:, 2] + qd[:, 3], rtol=1e-9, atol=1e-9)
+    else:
+        assert (r["joint_impulse"][ok][:, 0] == 0).all()
+    if options.get("knee") == "locked" and options.get("leg") != "foot-shank":
+        assert np.allclose(qp[:, 3] - qp[:, 4], qd[:, 3] - qd[:, 4], rtol=1e-9, atol=1e-9)
 
 
 def test_non_contiguous_and_integer_inputs():

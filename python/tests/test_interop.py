@@ -12,7 +12,7 @@ import pytest
 
 import footstrike
 from footstrike import interop
-from test_evaluate import SCALARS, bits, touchdowns
+from test_evaluate import PAPER_SCALARS, bits, touchdowns
 
 
 def test_the_layouts_are_those_of_the_rust_types():
@@ -55,7 +55,7 @@ def test_iceoryx2_python_round_trip(daemon):
             assert r["status"] == 3 and r["error_value"] == 1.25  # StrikeIndexOutOfRange
             continue
         assert r["status"] == interop.STATUS_OK and r["version"] == footstrike.SCHEMA_VERSION
-        for key in SCALARS:
+        for key in PAPER_SCALARS:
             assert bits(r[key]) == bits(local[key][i]), key
         assert (bits(r["qdot_plus"]) == bits(local["qdot_plus"][i])).all()
         assert (bits(r["impulse"]) == bits(local["impulse"][i])).all()

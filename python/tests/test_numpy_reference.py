@@ -20,6 +20,6 @@ def test_numpy_reference_agrees_with_the_library_to_rounding():
     body = footstrike.Body.scaled_to(66.0, 1.78)
     ours = footstrike.evaluate(q, qdot, s, body=body)
     ref = numpy_model.evaluate(body.to_dict(), q, qdot, s)
-    for key in footstrike.RESULT_KEYS:
+    for key in footstrike.PAPER_RESULT_KEYS:
         scale = np.maximum(np.abs(ref[key]), 1.0)
         assert np.max(np.abs(ours[key] - ref[key]) / scale) < 1e-9, key
