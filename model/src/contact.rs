@@ -14,6 +14,7 @@
 use nalgebra::{Matrix2x5, Vector2, Vector5};
 
 use crate::body::Body;
+use crate::trig::sin_cos;
 
 /// Row of `Phi_q` (and of `phi`, and of the impulse) in the tangential direction, `x`.
 pub const TANGENTIAL: usize = 0;
@@ -24,7 +25,7 @@ pub const NORMAL: usize = 1;
 /// It is zero when O is at the origin.
 pub fn constraint(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Vector2<f64> {
     let r = (1.0 - strike_index) * body.params().l_f;
-    let (s_a, c_a) = q[2].sin_cos();
+    let (s_a, c_a) = sin_cos(q[2]);
     Vector2::new(q[0] - r * c_a, q[1] + r * s_a)
 }
 
@@ -32,8 +33,17 @@ pub fn constraint(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Vector2<f
 /// [`NORMAL`] (eq. 11).
 #[inline]
 pub fn constraint_jacobian(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Matrix2x5<f64> {
+    constraint_jacobian_at(body, sin_cos(q[2]), strike_index)
+}
+
+/// [`constraint_jacobian`] from `(sin alpha, cos alpha)`.
+#[inline]
+pub(crate) fn constraint_jacobian_at(
+    body: &Body,
+    (s_a, c_a): (f64, f64),
+    strike_index: f64,
+) -> Matrix2x5<f64> {
     let r = (1.0 - strike_index) * body.params().l_f;
-    let (s_a, c_a) = q[2].sin_cos();
     #[rustfmt::skip]
     let jac = Matrix2x5::new(
         1.0, 0.0, r * s_a, 0.0, 0.0,

@@ -42,9 +42,9 @@
 use nalgebra::{Matrix2, Matrix2x5, Matrix5, Vector2, Vector5};
 
 use crate::body::Body;
-use crate::contact::{NORMAL, TANGENTIAL, constraint_jacobian};
+use crate::contact::{NORMAL, TANGENTIAL, constraint_jacobian_at};
 use crate::error::{TouchdownError, TouchdownField};
-use crate::mass_matrix::{kinetic_energy, mass_matrix};
+use crate::mass_matrix::{angle_sin_cos, kinetic_energy, mass_matrix_at};
 
 /// One touchdown: the pose, the pre-impact velocities and where the foot meets the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -155,8 +155,11 @@ impl ImpactMap {
     /// or `A` (through `S = A^-1`) is not numerically positive definite.
     #[inline]
     pub fn new(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Result<Self, TouchdownError> {
-        let m = mass_matrix(body, q);
-        let phi = constraint_jacobian(body, q, strike_index);
+        // One sin_cos per angle: the optimiser cannot merge two calls of the C library's
+        // `sincos` as it merges `f64::sin_cos`.
+        let angles = angle_sin_cos(q);
+        let m = mass_matrix_at(body, &angles);
+        let phi = constraint_jacobian_at(body, angles[0], strike_index);
         let (c0, c1) = (phi[(0, 2)], phi[(1, 2)]);
 
         // M_z = G^T M G differs from M only in row/column 2 (alpha): with v = M u,
@@ -344,6 +347,8 @@ pub(crate) fn overflow(quantity: &'static str, qdot: &Vector5<f64>) -> Touchdown
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::constraint_jacobian;
+    use crate::mass_matrix::mass_matrix;
 
     fn deg(x: f64) -> f64 {
         x.to_radians()

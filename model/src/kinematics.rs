@@ -17,16 +17,19 @@
 use nalgebra::{Vector2, Vector5};
 
 use crate::body::Body;
+use crate::trig::sin_cos;
 
 /// Unit vector from toe A to ankle B: `u_f = (-cos alpha, sin alpha)`.
 pub fn foot_axis(alpha: f64) -> Vector2<f64> {
-    Vector2::new(-alpha.cos(), alpha.sin())
+    let (s, c) = sin_cos(alpha);
+    Vector2::new(-c, s)
 }
 
 /// Unit vector from ankle B to knee K (`beta`) or knee K to hip H (`gamma`):
 /// `u = (-sin angle, cos angle)`.
 pub fn leg_axis(angle: f64) -> Vector2<f64> {
-    Vector2::new(-angle.sin(), angle.cos())
+    let (s, c) = sin_cos(angle);
+    Vector2::new(-s, c)
 }
 
 /// Positions in the sagittal plane of every landmark of the model, metres.

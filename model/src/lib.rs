@@ -9,10 +9,12 @@
 //!
 //! Pure mechanics: no I/O, no allocation per evaluation. One concept per module:
 //! [`body`] (Table 1), [`kinematics`], [`mass_matrix`] (eq. 2), [`contact`] (eq. 3-4, 11),
-//! [`impact`] (eq. 6-13). The variants of the model (locked joints, restitution, friction-limited
-//! sliding, the foot-shank leg) are [`options`], evaluated by [`general`] with [`friction`];
-//! the paper's model is their special case.
+//! [`impact`] (eq. 6-13), with [`trig`] for the sines and cosines; [`batch`] evaluates many
+//! touchdowns four at a time, bit for bit as [`evaluate`] does each. The variants of the model
+//! (locked joints, restitution, friction-limited sliding, the foot-shank leg) are [`options`],
+//! evaluated by [`general`] with [`friction`]; the paper's model is their special case.
 
+pub mod batch;
 pub mod body;
 pub mod contact;
 pub mod error;
@@ -20,9 +22,14 @@ pub mod friction;
 pub mod general;
 pub mod impact;
 pub mod kinematics;
+mod lanes;
 pub mod mass_matrix;
 pub mod options;
+pub mod trig;
 
+#[doc(hidden)]
+pub use batch::{CodePath, evaluate_each_via};
+pub use batch::{evaluate_each, evaluate_many};
 pub use body::{Body, BodyParameters};
 pub use contact::{constraint, constraint_jacobian};
 pub use error::{COORDINATE_NAMES, ParameterError, TouchdownError, TouchdownField};

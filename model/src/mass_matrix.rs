@@ -24,6 +24,7 @@
 use nalgebra::{Matrix5, Vector5};
 
 use crate::body::Body;
+use crate::trig::sin_cos;
 
 /// The mass matrix `M(q)` (eq. 2, corrected), kg and kg m and kg m^2 by entry.
 ///
@@ -34,32 +35,39 @@ use crate::body::Body;
 // `cargo bench --bench impact_map`).
 #[inline]
 pub fn mass_matrix(body: &Body, q: &Vector5<f64>) -> Matrix5<f64> {
-    let p = body.params();
-    let (s_a, c_a) = q[2].sin_cos();
-    let (s_b, c_b) = q[3].sin_cos();
-    let (s_g, c_g) = q[4].sin_cos();
+    mass_matrix_at(body, &angle_sin_cos(q))
+}
+
+/// `(sin, cos)` of `alpha`, `beta` and `gamma` ([`sin_cos`]).
+#[inline]
+pub(crate) fn angle_sin_cos(q: &Vector5<f64>) -> [(f64, f64); 3] {
+    [sin_cos(q[2]), sin_cos(q[3]), sin_cos(q[4])]
+}
+
+/// [`mass_matrix`] from the angles' sines and cosines ([`angle_sin_cos`]), so that a caller
+/// that also needs `sin alpha` and `cos alpha` computes them once.
+#[inline]
+pub(crate) fn mass_matrix_at(body: &Body, angles: &[(f64, f64); 3]) -> Matrix5<f64> {
+    let k = Coefficients::of(body);
+    let [(s_a, c_a), (s_b, c_b), (s_g, c_g)] = *angles;
     // sin(a + b) = s_a c_b + c_a s_b; cos(b - g) = c_b c_g + s_b s_g.
     let s_ab = s_a * c_b + c_a * s_b;
     let s_ag = s_a * c_g + c_a * s_g;
     let c_bg = c_b * c_g + s_b * s_g;
 
-    let foot = p.l_f * body.m_0 - p.d_f * p.m_f;
-    let shank = p.d_s * p.m_s - p.l_s * body.m_bts;
-    let thigh = p.d_t * p.m_t - p.l_t * body.m_bt;
-
-    let m11 = body.m_0;
-    let m13 = foot * s_a;
-    let m23 = foot * c_a;
-    let m33 = p.j_f + p.l_f * p.l_f * body.m_0 - (2.0 * p.l_f * p.d_f - p.d_f * p.d_f) * p.m_f;
-    let m14 = shank * c_b;
-    let m24 = shank * s_b;
-    let m34 = p.l_f * shank * s_ab;
-    let m44 = p.j_s + p.l_s * p.l_s * body.m_bts - (2.0 * p.l_s * p.d_s - p.d_s * p.d_s) * p.m_s;
-    let m15 = thigh * c_g;
-    let m25 = thigh * s_g;
-    let m35 = p.l_f * thigh * s_ag;
-    let m45 = -p.l_s * thigh * c_bg;
-    let m55 = p.j_t + p.l_t * p.l_t * body.m_bt - (2.0 * p.l_t * p.d_t - p.d_t * p.d_t) * p.m_t;
+    let m11 = k.m11;
+    let m13 = k.foot * s_a;
+    let m23 = k.foot * c_a;
+    let m33 = k.m33;
+    let m14 = k.shank * c_b;
+    let m24 = k.shank * s_b;
+    let m34 = k.l_f_shank * s_ab;
+    let m44 = k.m44;
+    let m15 = k.thigh * c_g;
+    let m25 = k.thigh * s_g;
+    let m35 = k.l_f_thigh * s_ag;
+    let m45 = k.l_s_thigh * c_bg;
+    let m55 = k.m55;
 
     #[rustfmt::skip]
     let m = Matrix5::new(
@@ -72,6 +80,56 @@ pub fn mass_matrix(body: &Body, q: &Vector5<f64>) -> Matrix5<f64> {
     m
 }
 
+/// The pose-independent factors of eq. (2) for one body: `M` is these times sines and cosines
+/// of the angles. [`mass_matrix`] and the batched evaluation ([`crate::batch`]) both take them
+/// from here, so they multiply the same numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Coefficients {
+    /// `M11 = M22 = m_0`.
+    pub m11: f64,
+    /// `M33 = J_f + l_f^2 m_0 - (2 l_f d_f - d_f^2) m_f`.
+    pub m33: f64,
+    /// `M44 = J_s + l_s^2 m_bts - (2 l_s d_s - d_s^2) m_s`.
+    pub m44: f64,
+    /// `M55 = J_t + l_t^2 m_bt - (2 l_t d_t - d_t^2) m_t`.
+    pub m55: f64,
+    /// `l_f m_0 - d_f m_f` (`M13`, `M23`).
+    pub foot: f64,
+    /// `d_s m_s - l_s m_bts` (`M14`, `M24`).
+    pub shank: f64,
+    /// `d_t m_t - l_t m_bt` (`M15`, `M25`).
+    pub thigh: f64,
+    /// `l_f (d_s m_s - l_s m_bts)` (`M34`).
+    pub l_f_shank: f64,
+    /// `l_f (d_t m_t - l_t m_bt)` (`M35`).
+    pub l_f_thigh: f64,
+    /// `-l_s (d_t m_t - l_t m_bt)` (`M45`).
+    pub l_s_thigh: f64,
+}
+
+impl Coefficients {
+    /// The factors of `body`.
+    #[inline]
+    pub fn of(body: &Body) -> Self {
+        let p = body.params();
+        let foot = p.l_f * body.m_0 - p.d_f * p.m_f;
+        let shank = p.d_s * p.m_s - p.l_s * body.m_bts;
+        let thigh = p.d_t * p.m_t - p.l_t * body.m_bt;
+        Coefficients {
+            m11: body.m_0,
+            m33: p.j_f + p.l_f * p.l_f * body.m_0 - (2.0 * p.l_f * p.d_f - p.d_f * p.d_f) * p.m_f,
+            m44: p.j_s + p.l_s * p.l_s * body.m_bts - (2.0 * p.l_s * p.d_s - p.d_s * p.d_s) * p.m_s,
+            m55: p.j_t + p.l_t * p.l_t * body.m_bt - (2.0 * p.l_t * p.d_t - p.d_t * p.d_t) * p.m_t,
+            foot,
+            shank,
+            thigh,
+            l_f_shank: p.l_f * shank,
+            l_f_thigh: p.l_f * thigh,
+            l_s_thigh: -p.l_s * thigh,
+        }
+    }
+}
+
 /// The mass matrix of the foot-shank leg ([`crate::LegModel::FootShank`]): eq. (2) with the
 /// body and the thigh left out (`m_b = m_t = J_t = 0`, so `m_0 = m_s + m_f`, `m_bts = m_s`,
 /// `m_bt = 0`) on `[x_A, y_A, alpha, beta]`. `gamma` is not a coordinate of this leg: its row and
@@ -79,8 +137,8 @@ pub fn mass_matrix(body: &Body, q: &Vector5<f64>) -> Matrix5<f64> {
 /// nothing (callers zero it before taking a kinetic energy).
 pub fn foot_shank_mass_matrix(body: &Body, q: &Vector5<f64>) -> Matrix5<f64> {
     let p = body.params();
-    let (s_a, c_a) = q[2].sin_cos();
-    let (s_b, c_b) = q[3].sin_cos();
+    let (s_a, c_a) = sin_cos(q[2]);
+    let (s_b, c_b) = sin_cos(q[3]);
     let s_ab = s_a * c_b + c_a * s_b;
     let m_0 = p.m_s + p.m_f;
     let m_bts = p.m_s;

@@ -6,7 +6,9 @@
 //! The allocation counter (`no_allocation.rs`) is a binary of its own: it replaces the global
 //! allocator of its whole process.
 
+mod batch;
 mod impact_invariants;
 mod mass_matrix_derivation;
 mod paper_claims;
+mod trig;
 mod variants;

@@ -1,0 +1,446 @@
+//! Many touchdowns of the paper's model at once: [`evaluate_each`] and [`evaluate_many`], bit
+//! for bit what [`evaluate`] gives for each touchdown, several times faster per touchdown.
+//!
+//! ## What holds
+//!
+//! For every touchdown `i`, the result handed over is `evaluate(body, &touchdown(i))`
+//! exactly: every `f64` of the [`ImpactReport`] bit for bit (signs of zeros included), and for
+//! a rejected touchdown the same [`TouchdownError`]. `model/tests/model/batch.rs` checks this
+//! on hundreds of thousands of random touchdowns of random bodies (the model's range and far
+//! beyond it, heel and toe strikes), every error kind (NaN and infinite inputs, strike
+//! indices outside `[0, 1]`, zero and overflowing velocities) mixed into the chunks, and every
+//! batch length from 0 to 9, on the AVX2 path and on the portable one.
+//!
+//! ## How
+//!
+//! The touchdowns go through in chunks of four ([`crate::lanes`]): the three `sin_cos` of each
+//! touchdown ([`crate::trig`], the same calls as [`evaluate`]'s), then eq. (2), (4) and the
+//! contact-point elimination of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur
+//! complement `S = A^-1`, `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
+//! `qdot+ = qdot- - Phi^+ g`, `T_c`, `T+`, `M_e = Phi^T S Phi` and `mu_c` (eq. 6-13), each
+//! lane with the very operations, in the very order, that [`ImpactMap::new`](crate::ImpactMap::new) and [`evaluate`]
+//! perform on `f64` (including nalgebra's order of summation in its matrix products, and its
+//! products with the structural zeros of `Phi` and `M`, which decide the signs of zeros).
+//! Every check of the scalar path (the touchdown's validation, the pivots of `M_ff`, `S`, `T`
+//! finite and nonzero, the result finite) is a per-lane test; a lane that fails any of them,
+//! or whose `T+` is zero or NaN (where `f64::max` decides the sign of a zero), is handed to
+//! [`evaluate`] instead, so its error, or its result, is the scalar one by definition. The
+//! last `n % 4` touchdowns go to [`evaluate`] as well.
+//!
+//! On x86-64 the chunks run as AVX2 code when the CPU has it (checked once per call); AVX2 has
+//! the same IEEE 754 operations as SSE2, only four lanes wide, and no fused multiply-add is
+//! involved. Like [`evaluate`], nothing is allocated.
+
+use nalgebra::{Matrix5, Vector2, Vector5};
+
+use crate::body::Body;
+use crate::error::TouchdownError;
+use crate::impact::{ImpactReport, Touchdown, evaluate};
+use crate::lanes::{F64x4, LANES, Mask4};
+use crate::mass_matrix::Coefficients;
+use crate::trig::sin_cos;
+
+/// Evaluates touchdowns `0..n` of the paper's model: `result(i, evaluate(body,
+/// &touchdown(i)))` for every `i`, computed four at a time.
+///
+/// `touchdown` is called once for each `i`, in increasing order, and so is `result`;
+/// `touchdown(i)` comes before `result(i, ..)`, at most four indices ahead. The callbacks let
+/// a caller read its inputs from and write its outputs to wherever they live (columns of an
+/// array, say) without an intermediate buffer.
+///
+/// ```
+/// use footstrike_model::{Body, Touchdown, evaluate, evaluate_each};
+/// let body = Body::table_1();
+/// let tds: Vec<Touchdown> = (0..10)
+///     .map(|i| Touchdown::new([0.0, 0.0, 0.1, 0.2, 0.3], [4.0, -1.0, 0.0, 0.0, 0.0], i as f64 / 9.0))
+///     .collect();
+/// let mut ratios = vec![0.0; tds.len()];
+/// evaluate_each(&body, tds.len(), |i| tds[i], |i, r| ratios[i] = r.unwrap().cmske_ratio);
+/// assert_eq!(ratios[3], evaluate(&body, &tds[3]).unwrap().cmske_ratio);
+/// ```
+#[inline]
+pub fn evaluate_each<T, R>(body: &Body, n: usize, touchdown: T, result: R)
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+{
+    evaluate_each_via(CodePath::Detected, body, n, touchdown, result);
+}
+
+/// Which code the chunks run ([`evaluate_each_via`]).
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CodePath {
+    /// AVX2 where the CPU has it, as [`evaluate_each`] does.
+    Detected,
+    /// The portable code (SSE2 on x86-64), whatever the CPU has.
+    Portable,
+}
+
+/// [`evaluate_each`] on a chosen code path; returns how many touchdowns the lanes gave
+/// (the others went to [`evaluate`] on their own). For the tests, which compare both paths
+/// with [`evaluate`] and check that the lanes do the work.
+#[doc(hidden)]
+#[inline]
+pub fn evaluate_each_via<T, R>(
+    path: CodePath,
+    body: &Body,
+    n: usize,
+    mut touchdown: T,
+    mut result: R,
+) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+{
+    #[cfg(target_arch = "x86_64")]
+    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (just checked).
+        return unsafe { each_avx2(body, n, &mut touchdown, &mut result) };
+    }
+    let _ = path;
+    each(body, n, &mut touchdown, &mut result)
+}
+
+/// [`evaluate_each`] over a slice: `out[i] = evaluate(body, &touchdowns[i])`.
+///
+/// # Panics
+/// If `out` is not as long as `touchdowns`.
+pub fn evaluate_many(
+    body: &Body,
+    touchdowns: &[Touchdown],
+    out: &mut [Result<ImpactReport, TouchdownError>],
+) {
+    assert_eq!(
+        touchdowns.len(),
+        out.len(),
+        "evaluate_many: one result per touchdown"
+    );
+    evaluate_each(body, touchdowns.len(), |i| touchdowns[i], |i, r| out[i] = r);
+}
+
+/// [`each`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn each_avx2<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+{
+    each(body, n, touchdown, result)
+}
+
+/// The chunks, then the rest one by one; returns how many results came from the lanes.
+#[inline(always)]
+fn each<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+{
+    let k = Coefficients::of(body);
+    let l_f = body.params().l_f;
+    let mut i = 0;
+    let mut in_lanes = 0;
+    while i + LANES <= n {
+        let tds = [
+            touchdown(i),
+            touchdown(i + 1),
+            touchdown(i + 2),
+            touchdown(i + 3),
+        ];
+        let chunk = Chunk::new(&k, l_f, &tds);
+        for (l, td) in tds.iter().enumerate() {
+            // Two calls rather than one of a merged value: each is inlined on its own, so a
+            // caller that reads a few fields makes the others dead code.
+            if chunk.ok.lane(l) {
+                in_lanes += 1;
+                result(i + l, Ok(chunk.report(l)));
+            } else {
+                result(i + l, evaluate(body, td));
+            }
+        }
+        i += LANES;
+    }
+    while i < n {
+        result(i, evaluate(body, &touchdown(i)));
+        i += 1;
+    }
+    in_lanes
+}
+
+/// The reports of four touchdowns, one lane each, and which lanes passed every check.
+struct Chunk {
+    qdot_plus: [F64x4; 5],
+    kinetic_energy: F64x4,
+    kinetic_energy_after: F64x4,
+    cmske: F64x4,
+    cmske_ratio: F64x4,
+    /// `M_e`, `[row][column]`.
+    effective_mass_matrix: [[F64x4; 5]; 5],
+    critical_friction: F64x4,
+    impulse: [F64x4; 2],
+    /// `P_c`, `[row][column]`.
+    constrained_projection: [[F64x4; 5]; 5],
+    /// Lanes whose report is [`evaluate`]'s; the others are to be evaluated on their own.
+    ok: Mask4,
+}
+
+impl Chunk {
+    /// The four touchdowns' reports. The comments name the scalar code each step mirrors.
+    #[inline(always)]
+    fn new(k: &Coefficients, l_f: f64, tds: &[Touchdown; LANES]) -> Self {
+        let qd = [
+            gather(tds, |td| td.qdot[0]),
+            gather(tds, |td| td.qdot[1]),
+            gather(tds, |td| td.qdot[2]),
+            gather(tds, |td| td.qdot[3]),
+            gather(tds, |td| td.qdot[4]),
+        ];
+        let s = gather(tds, |td| td.strike_index);
+
+        // Touchdown::validate: everything finite, 0 <= s <= 1.
+        let mut ok = s.ge(F64x4::splat(0.0)) & s.le(F64x4::splat(1.0));
+        for (j, v) in qd.iter().enumerate() {
+            ok = ok & gather(tds, |td| td.q[j]).is_finite() & v.is_finite();
+        }
+
+        // trig::sin_cos of alpha, beta, gamma, as mass_matrix and constraint_jacobian call it.
+        let mut sc = [[0.0; LANES]; 6];
+        for (l, td) in tds.iter().enumerate() {
+            for a in 0..3 {
+                let (sin, cos) = sin_cos(td.q[2 + a]);
+                sc[2 * a][l] = sin;
+                sc[2 * a + 1][l] = cos;
+            }
+        }
+        let [s_a, c_a, s_b, c_b, s_g, c_g] = sc.map(F64x4);
+
+        // mass_matrix (eq. 2).
+        let s_ab = s_a * c_b + c_a * s_b;
+        let s_ag = s_a * c_g + c_a * s_g;
+        let c_bg = c_b * c_g + s_b * s_g;
+        let m11 = F64x4::splat(k.m11);
+        let zero = F64x4::splat(0.0);
+        let m13 = k.foot * s_a;
+        let m23 = k.foot * c_a;
+        let m33 = F64x4::splat(k.m33);
+        let m14 = k.shank * c_b;
+        let m24 = k.shank * s_b;
+        let m34 = k.l_f_shank * s_ab;
+        let m44 = F64x4::splat(k.m44);
+        let m15 = k.thigh * c_g;
+        let m25 = k.thigh * s_g;
+        let m35 = k.l_f_thigh * s_ag;
+        let m45 = k.l_s_thigh * c_bg;
+        let m55 = F64x4::splat(k.m55);
+        #[rustfmt::skip]
+        let m = [
+            [m11, zero, m13, m14, m15],
+            [zero, m11, m23, m24, m25],
+            [m13, m23, m33, m34, m35],
+            [m14, m24, m34, m44, m45],
+            [m15, m25, m35, m45, m55],
+        ];
+
+        // constraint_jacobian (eq. 4).
+        let r = (1.0 - s) * l_f;
+        let (c0, c1) = (r * s_a, r * c_a);
+        let one = F64x4::splat(1.0);
+        #[rustfmt::skip]
+        let phi = [
+            [one, zero, c0, zero, zero],
+            [zero, one, c1, zero, zero],
+        ];
+
+        // ImpactMap::new: M_z, the L D L^T solve of M_ff, S.
+        // (No closures in the kernel: a closure is a function of its own, which would not be
+        // compiled for AVX2 when it is not inlined.)
+        macro_rules! v {
+            ($i:expr) => {
+                c0 * m[$i][0] + c1 * m[$i][1]
+            };
+        }
+        let (v0, v1, v2) = (v!(0), v!(1), v!(2));
+        let f00 = m[2][2] - 2.0 * v2 + c0 * v0 + c1 * v1;
+        let f10 = m[3][2] - v!(3);
+        let f20 = m[4][2] - v!(4);
+        let (f11, f21, f22) = (m[3][3], m[4][3], m[4][4]);
+        let coupling = [
+            [m[0][2] - v0, m[1][2] - v1],
+            [m[0][3], m[1][3]],
+            [m[0][4], m[1][4]],
+        ];
+        let d0 = f00;
+        let r0 = 1.0 / d0;
+        let l10 = f10 * r0;
+        let l20 = f20 * r0;
+        let d1 = f11 - l10 * f10;
+        let r1 = 1.0 / d1;
+        let e21 = f21 - l20 * f10;
+        let l21 = e21 * r1;
+        let d2 = f22 - l20 * f20 - l21 * e21;
+        let r2 = 1.0 / d2;
+        ok = ok & d0.gt(zero) & d1.gt(zero) & d2.gt(zero);
+        let mut x = [[zero; 2]; 3];
+        for c in 0..2 {
+            let y0 = coupling[0][c];
+            let y1 = coupling[1][c] - l10 * y0;
+            let y2 = coupling[2][c] - l20 * y0 - l21 * y1;
+            let x2 = y2 * r2;
+            let x1 = y1 * r1 - l21 * x2;
+            let x0 = y0 * r0 - l10 * x1 - l20 * x2;
+            x[0][c] = x0;
+            x[1][c] = x1;
+            x[2][c] = x2;
+        }
+        // `Iterator::sum` of f64 starts at -0.0, and -0.0 + p = p for every p.
+        macro_rules! cx {
+            ($a:expr, $b:expr) => {
+                coupling[0][$a] * x[0][$b] + coupling[1][$a] * x[1][$b] + coupling[2][$a] * x[2][$b]
+            };
+        }
+        let s00 = m[0][0] - cx!(0, 0);
+        let s01 = m[0][1] - cx!(0, 1);
+        let s11 = m[1][1] - cx!(1, 1);
+        let det = s00 * s11 - s01 * s01;
+        ok = ok & s00.gt(zero) & det.gt(zero);
+        let sm = [[s00, s01], [s01, s11]];
+        // contact_compliance = Matrix2::new(s11, -s01, -s01, s00) / det: the entries
+        // critical_friction reads.
+        let a10 = -s01 / det;
+        let a11 = s00 / det;
+        #[rustfmt::skip]
+        let pinv = [
+            [1.0 + c0 * x[0][0], c0 * x[0][1]],
+            [c1 * x[0][0], 1.0 + c1 * x[0][1]],
+            [-x[0][0], -x[0][1]],
+            [-x[1][0], -x[1][1]],
+            [-x[2][0], -x[2][1]],
+        ];
+        let mut pc = [[zero; 5]; 5];
+        for (row, p) in pc.iter_mut().zip(&pinv) {
+            row[0] = p[0];
+            row[1] = p[1];
+            row[2] = p[0] * c0 + p[1] * c1;
+        }
+
+        // evaluate: nalgebra's `A * x` sums a_i0 x_0 + a_i1 x_1 + ... left to right, starting
+        // with the first product; `u.dot(v)` of length 5 starts from 0.0, of length 2 does not.
+        let t = kinetic_energy(&m, &qd);
+        // T finite and T >= f64::MIN_POSITIVE.
+        ok = ok & t.is_finite() & t.ge(F64x4::splat(f64::MIN_POSITIVE));
+
+        macro_rules! phi_qdot {
+            ($i:expr) => {
+                phi[$i][0] * qd[0]
+                    + phi[$i][1] * qd[1]
+                    + phi[$i][2] * qd[2]
+                    + phi[$i][3] * qd[3]
+                    + phi[$i][4] * qd[4]
+            };
+        }
+        let g = [phi_qdot!(0), phi_qdot!(1)];
+        let s_g = [
+            sm[0][0] * g[0] + sm[0][1] * g[1],
+            sm[1][0] * g[0] + sm[1][1] * g[1],
+        ];
+        let impulse = [-s_g[0], -s_g[1]];
+        macro_rules! after {
+            ($r:expr) => {
+                qd[$r] - (pinv[$r][0] * g[0] + pinv[$r][1] * g[1])
+            };
+        }
+        let qdot_plus = [after!(0), after!(1), after!(2), after!(3), after!(4)];
+        // (0.5 g.s_g).clamp(0.0, t): `if x < 0 { 0 }`, then `if x > t { t }`.
+        let tc = 0.5 * (g[0] * s_g[0] + g[1] * s_g[1]);
+        let tc = F64x4::select(tc.lt(zero), zero, tc);
+        let cmske = F64x4::select(tc.gt(t), t, tc);
+        // kinetic_energy(M, qdot+).max(0.0): x where x > 0, 0.0 where x < 0; a zero or NaN
+        // goes to the scalar path.
+        let t_plus = kinetic_energy(&m, &qdot_plus);
+        ok = ok & (t_plus.gt(zero) | t_plus.lt(zero));
+        let kinetic_energy_after = F64x4::select(t_plus.lt(zero), zero, t_plus);
+        // M_e = (Phi^T S) Phi.
+        macro_rules! phi_t_s {
+            ($r:expr) => {
+                [
+                    phi[0][$r] * sm[0][0] + phi[1][$r] * sm[1][0],
+                    phi[0][$r] * sm[0][1] + phi[1][$r] * sm[1][1],
+                ]
+            };
+        }
+        let pts = [
+            phi_t_s!(0),
+            phi_t_s!(1),
+            phi_t_s!(2),
+            phi_t_s!(3),
+            phi_t_s!(4),
+        ];
+        let mut me = [[zero; 5]; 5];
+        for (row, p) in me.iter_mut().zip(&pts) {
+            for (e, j) in row.iter_mut().zip(0..5) {
+                *e = p[0] * phi[0][j] + p[1] * phi[1][j];
+            }
+        }
+        let critical_friction = (a10 / a11).abs();
+
+        for v in qdot_plus.iter().chain(&impulse) {
+            ok = ok & v.is_finite();
+        }
+        ok = ok & cmske.is_finite() & critical_friction.is_finite();
+
+        Chunk {
+            qdot_plus,
+            kinetic_energy: t,
+            kinetic_energy_after,
+            cmske,
+            cmske_ratio: cmske / t,
+            effective_mass_matrix: me,
+            critical_friction,
+            impulse,
+            constrained_projection: pc,
+            ok,
+        }
+    }
+
+    /// Lane `l` as a report.
+    #[inline(always)]
+    fn report(&self, l: usize) -> ImpactReport {
+        let me = &self.effective_mass_matrix;
+        let pc = &self.constrained_projection;
+        ImpactReport {
+            qdot_plus: Vector5::from_fn(|r, _| self.qdot_plus[r].lane(l)),
+            kinetic_energy: self.kinetic_energy.lane(l),
+            kinetic_energy_after: self.kinetic_energy_after.lane(l),
+            cmske: self.cmske.lane(l),
+            cmske_ratio: self.cmske_ratio.lane(l),
+            effective_mass_matrix: Matrix5::from_fn(|r, c| me[r][c].lane(l)),
+            effective_mass: me[1][1].lane(l),
+            critical_friction: self.critical_friction.lane(l),
+            impulse: Vector2::new(self.impulse[0].lane(l), self.impulse[1].lane(l)),
+            constrained_projection: Matrix5::from_fn(|r, c| pc[r][c].lane(l)),
+        }
+    }
+}
+
+/// `kinetic_energy(M, v) = 0.5 * v.dot(&(M * v))` as nalgebra sums: each row of `M v` from its
+/// first product on, the dot product of length 5 from 0.0.
+#[inline(always)]
+fn kinetic_energy(m: &[[F64x4; 5]; 5], v: &[F64x4; 5]) -> F64x4 {
+    let mut mv = [F64x4::splat(0.0); 5];
+    for (y, row) in mv.iter_mut().zip(m) {
+        *y = row[0] * v[0] + row[1] * v[1] + row[2] * v[2] + row[3] * v[3] + row[4] * v[4];
+    }
+    let [mv0, mv1, mv2, mv3, mv4] = mv;
+    let zero = F64x4::splat(0.0);
+    0.5 * (zero + v[0] * mv0 + v[1] * mv1 + v[2] * mv2 + v[3] * mv3 + v[4] * mv4)
+}
+
+/// One value of each of four touchdowns, as lanes.
+#[inline(always)]
+fn gather(tds: &[Touchdown; LANES], f: impl Fn(&Touchdown) -> f64) -> F64x4 {
+    F64x4([f(&tds[0]), f(&tds[1]), f(&tds[2]), f(&tds[3])])
+}

@@ -1,0 +1,290 @@
+//! The batched evaluation (`evaluate_each`, `evaluate_many`) against `evaluate`, touchdown by
+//! touchdown: every `f64` of every report bit for bit (signs of zeros included), and the same
+//! error, with the same values in it, for every rejected touchdown.
+//!
+//! Random bodies and touchdowns over the model's range and well beyond it (angles up to 100
+//! rad, velocities from 1e-3 to 1e3 times the usual, zero components, heel and toe strikes),
+//! with every kind of rejected touchdown mixed into the chunks of four: NaN and infinite
+//! coordinates, velocities and strike indices, strike indices outside `[0, 1]`, zero, vanishing
+//! (`T` below the smallest normal number) and overflowing velocities. Both code paths (AVX2
+//! where the CPU has it, and the portable one), every batch length from 0 to 9, and the order
+//! in which the callbacks are called. The lanes must also do the work: almost every valid
+//! touchdown's report comes from them, not from the scalar fallback.
+
+use footstrike_model::{
+    Body, BodyParameters, CodePath, ImpactReport, Touchdown, TouchdownError, evaluate,
+    evaluate_each, evaluate_each_via, evaluate_many,
+};
+
+/// xorshift64: deterministic, no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn bits(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn unit(&mut self) -> f64 {
+        (self.bits() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.bits() % n
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+}
+
+/// Table 1, or a random valid body (the test kit's ranges, centres of mass within 2-98 %).
+fn body(rng: &mut Rng, k: usize) -> Body {
+    if k == 0 {
+        return Body::table_1();
+    }
+    let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
+    let (l_t, l_s, l_f) = (u(0.2, 0.6), u(0.2, 0.6), u(0.1, 0.35));
+    let p = BodyParameters {
+        m_b: u(20.0, 120.0),
+        m_t: u(3.0, 20.0),
+        m_s: u(1.0, 8.0),
+        m_f: u(0.3, 3.0),
+        j_t: u(1e-4, 0.4),
+        j_s: u(1e-4, 0.2),
+        j_f: u(1e-5, 0.02),
+        l_t,
+        l_s,
+        l_f,
+        d_t: u(0.02, 0.98) * l_t,
+        d_s: u(0.02, 0.98) * l_s,
+        d_f: u(0.02, 0.98) * l_f,
+    };
+    Body::new(p).expect("valid by construction")
+}
+
+/// A touchdown over the model's range and beyond; `bad` of them (a fraction) rejected in one
+/// of the ways the model rejects touchdowns.
+fn touchdown(rng: &mut Rng, bad: f64) -> Touchdown {
+    let angle = |rng: &mut Rng| match rng.below(10) {
+        0 => rng.uniform(-100.0, 100.0),
+        1 => 0.0,
+        2 | 3 => rng.uniform(-0.5, 0.5),
+        _ => rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
+    };
+    let q = [
+        rng.uniform(-1.0, 1.0),
+        rng.uniform(-1.0, 1.0),
+        angle(rng),
+        angle(rng),
+        angle(rng),
+    ];
+    let scale = if rng.chance(0.1) {
+        10f64.powf(rng.uniform(-3.0, 3.0))
+    } else {
+        1.0
+    };
+    let mut qdot = [0.0; 5];
+    for (j, v) in qdot.iter_mut().enumerate() {
+        let max = if j < 2 { 6.0 } else { 20.0 };
+        *v = match rng.below(12) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => scale * rng.uniform(-max, max),
+        };
+    }
+    let strike_index = match rng.below(6) {
+        0 => 0.0,
+        1 => 1.0,
+        _ => rng.unit(),
+    };
+    let mut td = Touchdown::new(q, qdot, strike_index);
+    if rng.chance(bad) {
+        let j = rng.below(5) as usize;
+        let special = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.below(3) as usize];
+        match rng.below(9) {
+            0 => td.q[j] = special,
+            1 => td.qdot[j] = special,
+            2 => td.strike_index = special,
+            3 => td.strike_index = [-0.1, 1.5, -1e-300, 1.0 + f64::EPSILON][rng.below(4) as usize],
+            4 => td.qdot = [0.0; 5].into(),
+            // T overflows, or T is finite and the result overflows.
+            5 => td.qdot *= [1e200, 1e155, 1e154][rng.below(3) as usize],
+            // T below f64::MIN_POSITIVE (subnormal or zero).
+            6 => td.qdot *= [1e-160, 1e-170, 1e-300][rng.below(3) as usize],
+            // Tiny but normal T: accepted, T+ may round to zero or below.
+            7 => td.qdot *= 1e-150,
+            _ => td.q[j] = special,
+        }
+    }
+    td
+}
+
+/// Every f64 of a report, as bits, in a fixed order.
+fn report_bits(r: &ImpactReport) -> Vec<u64> {
+    let scalars = [
+        r.kinetic_energy,
+        r.kinetic_energy_after,
+        r.cmske,
+        r.cmske_ratio,
+        r.effective_mass,
+        r.critical_friction,
+    ];
+    r.qdot_plus
+        .iter()
+        .chain(&scalars)
+        .chain(r.effective_mass_matrix.iter())
+        .chain(r.impulse.iter())
+        .chain(r.constrained_projection.iter())
+        .map(|x| x.to_bits())
+        .collect()
+}
+
+/// An error as its variant and fields (`Debug`), and the bits of the value it carries.
+fn error_key(e: &TouchdownError) -> (String, Option<u64>) {
+    let value = match e {
+        TouchdownError::StrikeIndexNotFinite(v) | TouchdownError::StrikeIndexOutOfRange(v) => {
+            Some(v.to_bits())
+        }
+        TouchdownError::NotFinite { value, .. } | TouchdownError::Overflow { value, .. } => {
+            Some(value.to_bits())
+        }
+        _ => None,
+    };
+    (format!("{e:?}"), value)
+}
+
+type Outcome = Result<ImpactReport, TouchdownError>;
+
+fn assert_same(i: usize, td: &Touchdown, want: &Outcome, got: &Outcome) {
+    match (want, got) {
+        (Ok(a), Ok(b)) => assert_eq!(
+            report_bits(a),
+            report_bits(b),
+            "touchdown {i} {td:?}:\nevaluate {a:?}\nbatched  {b:?}"
+        ),
+        (Err(a), Err(b)) => assert_eq!(error_key(a), error_key(b), "touchdown {i} {td:?}"),
+        _ => panic!("touchdown {i} {td:?}: evaluate {want:?}, batched {got:?}"),
+    }
+}
+
+/// Runs one batch on `path`, checking the order of the callbacks; returns the results and
+/// how many came from the lanes.
+fn run(path: CodePath, body: &Body, tds: &[Touchdown]) -> (Vec<Outcome>, usize) {
+    let n = tds.len();
+    let mut asked = 0usize;
+    let mut results: Vec<Outcome> = Vec::with_capacity(n);
+    let in_lanes = evaluate_each_via(
+        path,
+        body,
+        n,
+        |i| {
+            assert_eq!(i, asked, "touchdowns are asked for in order, once each");
+            asked += 1;
+            tds[i]
+        },
+        |i, r| {
+            assert_eq!(i, results.len(), "results come in order, once each");
+            results.push(r);
+        },
+    );
+    assert_eq!((asked, results.len()), (n, n));
+    (results, in_lanes)
+}
+
+fn check_batch(body: &Body, tds: &[Touchdown]) -> (usize, usize) {
+    let want: Vec<Outcome> = tds.iter().map(|td| evaluate(body, td)).collect();
+    let valid = want.iter().filter(|r| r.is_ok()).count();
+    let mut in_lanes = usize::MAX;
+    for path in [CodePath::Detected, CodePath::Portable] {
+        let (got, lanes) = run(path, body, tds);
+        for (i, td) in tds.iter().enumerate() {
+            assert_same(i, td, &want[i], &got[i]);
+        }
+        assert!(lanes <= valid);
+        in_lanes = in_lanes.min(lanes);
+    }
+    (valid, in_lanes)
+}
+
+#[test]
+fn batched_reports_and_errors_are_evaluate_s_bit_for_bit() {
+    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let (mut total, mut valid, mut in_lanes) = (0, 0, 0);
+    for k in 0..20 {
+        let body = body(&mut rng, k);
+        let tds: Vec<Touchdown> = (0..10_000).map(|_| touchdown(&mut rng, 0.05)).collect();
+        let (v, l) = check_batch(&body, &tds);
+        total += tds.len();
+        valid += v;
+        in_lanes += l;
+    }
+    assert_eq!(total, 200_000);
+    // Some rejected, most accepted; of those, the lanes computed nearly all.
+    assert!(
+        valid > total * 9 / 10 && valid < total,
+        "{valid} of {total} valid"
+    );
+    assert!(
+        in_lanes * 100 > valid * 95,
+        "{in_lanes} of {valid} from the lanes"
+    );
+}
+
+#[test]
+fn every_error_kind_in_every_lane_and_every_batch_length() {
+    let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+    let body = Body::table_1();
+    let mut kinds = std::collections::BTreeSet::new();
+    for n in 0..=9 {
+        for _ in 0..300 {
+            // Half of the touchdowns rejected: every lane position meets every kind.
+            let tds: Vec<Touchdown> = (0..n).map(|_| touchdown(&mut rng, 0.5)).collect();
+            check_batch(&body, &tds);
+            for td in &tds {
+                if let Err(e) = evaluate(&body, td) {
+                    kinds.insert(
+                        format!("{e:?}")
+                            .split([' ', '(', '{'])
+                            .next()
+                            .unwrap_or_default()
+                            .to_owned(),
+                    );
+                }
+            }
+        }
+    }
+    // StrikeIndexNotFinite, StrikeIndexOutOfRange, NotFinite, ZeroKineticEnergy, Overflow.
+    assert_eq!(kinds.len(), 5, "error kinds met: {kinds:?}");
+}
+
+#[test]
+fn evaluate_many_fills_the_slice() {
+    let mut rng = Rng(0x0123_4567_89AB_CDEF);
+    let body = body(&mut rng, 1);
+    for n in [0, 1, 4, 7, 1001] {
+        let tds: Vec<Touchdown> = (0..n).map(|_| touchdown(&mut rng, 0.1)).collect();
+        let mut out: Vec<Outcome> = vec![Err(TouchdownError::ZeroKineticEnergy); n];
+        evaluate_many(&body, &tds, &mut out);
+        for (i, td) in tds.iter().enumerate() {
+            assert_same(i, td, &evaluate(&body, td), &out[i]);
+        }
+    }
+    // The public entry point takes the same path as CodePath::Detected.
+    let tds: Vec<Touchdown> = (0..64).map(|_| touchdown(&mut rng, 0.0)).collect();
+    let mut each = Vec::new();
+    evaluate_each(&body, tds.len(), |i| tds[i], |_, r| each.push(r));
+    for (i, td) in tds.iter().enumerate() {
+        assert_same(i, td, &evaluate(&body, td), &each[i]);
+    }
+}
+
+#[test]
+#[should_panic(expected = "one result per touchdown")]
+fn evaluate_many_needs_one_slot_per_touchdown() {
+    let tds = [Touchdown::new([0.0; 5], [0.0, -1.0, 0.0, 0.0, 0.0], 0.5); 3];
+    let mut out = vec![Err(TouchdownError::ZeroKineticEnergy); 2];
+    evaluate_many(&Body::table_1(), &tds, &mut out);
+}
