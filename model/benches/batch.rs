@@ -1,0 +1,241 @@
+//! Criterion benchmark of the batched evaluation against the scalar one: nanoseconds per
+//! touchdown over N = 100 000 distinct touchdowns, one thread.
+//!
+//! `cargo bench -p footstrike-model --bench batch` (criterion reports time per iteration and,
+//! with `Throughput::Elements(N)`, touchdowns per second: ns per touchdown is the time divided
+//! by N). The touchdowns are random and valid over the model's range (all strike indices, bent
+//! and extended knees, vertical and tilted velocities), so neither branch prediction nor
+//! constant folding sees a repeated input.
+//!
+//! Benchmarks, each of the N touchdowns evaluated once per iteration:
+//! - `scalar/report`, `batch/report`, `batch_portable/report`: every report (or error) goes
+//!   through `black_box`, so all of it is computed. `batch` is [`evaluate_each`] (AVX2 where the
+//!   CPU has it), `batch_portable` the same without AVX2 (SSE2 on x86-64).
+//! - `scalar/slice`, `batch/slice`: the results written to a slice of N results
+//!   (`out[i] = evaluate(..)` in a loop, and [`evaluate_many`]): 100 000 reports of about
+//!   half a kilobyte each, so this also measures the stores to memory.
+//! - `scalar/columns`, `batch/columns`: a few fields of each report written to columns, as a
+//!   caller that fills arrays does; the fields it does not read need not be computed.
+//!
+//! Each runs twice, in group `wall` (wall-clock time) and in group `thread_cpu` (CPU time of
+//! the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other work,
+//! wall time includes waiting for a core, thread CPU time is the cost on one core.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use footstrike_model::{
+    Body, CodePath, ImpactReport, Touchdown, TouchdownError, evaluate, evaluate_each,
+    evaluate_each_via, evaluate_many,
+};
+
+/// Number of touchdowns per iteration.
+const N: usize = 100_000;
+
+/// `N` random, valid touchdowns (deterministic).
+fn touchdowns() -> Vec<Touchdown> {
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..N)
+        .map(|i| {
+            let mut u = |lo: f64, hi: f64| lo + (hi - lo) * next();
+            let beta = u(-0.3, 0.45);
+            let gamma = if i % 4 == 0 { beta } else { u(0.0, 0.45) };
+            let qdot = if i % 2 == 0 {
+                [0.0, -u(0.5, 1.5), 0.0, 0.0, 0.0]
+            } else {
+                [
+                    u(3.0, 5.0),
+                    -u(0.5, 1.5),
+                    u(-3.0, 3.0),
+                    u(-3.0, 3.0),
+                    u(-3.0, 3.0),
+                ]
+            };
+            Touchdown::new([0.0, 0.0, u(-0.3, 0.5), beta, gamma], qdot, u(0.0, 1.0))
+        })
+        .collect()
+}
+
+/// CPU time consumed by the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`).
+struct ThreadCpuTime(WallTime);
+
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock_id: i32, tp: *mut Timespec) -> i32;
+}
+
+const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+
+fn thread_cpu_now() -> Duration {
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec (64-bit Linux layout); the clock id is
+    // Linux's CLOCK_THREAD_CPUTIME_ID.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = Duration;
+    type Value = Duration;
+    fn start(&self) -> Duration {
+        thread_cpu_now()
+    }
+    fn end(&self, start: Duration) -> Duration {
+        thread_cpu_now() - start
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.0.formatter()
+    }
+}
+
+/// The columns a caller fills: `T_c / T`, `m_e`, `mu_c`, `qdot+_y`.
+struct Columns {
+    cmske_ratio: Vec<f64>,
+    effective_mass: Vec<f64>,
+    critical_friction: Vec<f64>,
+    qdot_plus_y: Vec<f64>,
+}
+
+impl Columns {
+    fn new() -> Self {
+        Columns {
+            cmske_ratio: vec![0.0; N],
+            effective_mass: vec![0.0; N],
+            critical_friction: vec![0.0; N],
+            qdot_plus_y: vec![0.0; N],
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize, r: Result<ImpactReport, TouchdownError>) {
+        let r = r.expect("valid touchdowns");
+        self.cmske_ratio[i] = r.cmske_ratio;
+        self.effective_mass[i] = r.effective_mass;
+        self.critical_friction[i] = r.critical_friction;
+        self.qdot_plus_y[i] = r.qdot_plus[1];
+    }
+}
+
+fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
+    let body = Body::table_1();
+    let tds = touchdowns();
+    assert!(tds.iter().all(|td| evaluate(&body, td).is_ok()));
+    let mut group = c.benchmark_group(group_name);
+    group.throughput(Throughput::Elements(N as u64));
+    group.sample_size(20);
+
+    group.bench_function("scalar/report", |b| {
+        b.iter(|| {
+            let body = black_box(&body);
+            for td in black_box(&tds) {
+                let _ = black_box(evaluate(body, td));
+            }
+        })
+    });
+    group.bench_function("batch/report", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_each(
+                black_box(&body),
+                N,
+                |i| tds[i],
+                |_, r| {
+                    let _ = black_box(r);
+                },
+            )
+        })
+    });
+    group.bench_function("batch_portable/report", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_each_via(
+                CodePath::Portable,
+                black_box(&body),
+                N,
+                |i| tds[i],
+                |_, r| {
+                    let _ = black_box(r);
+                },
+            )
+        })
+    });
+
+    let mut out: Vec<Result<ImpactReport, TouchdownError>> =
+        vec![Err(TouchdownError::ZeroKineticEnergy); N];
+    group.bench_function("scalar/slice", |b| {
+        b.iter(|| {
+            let body = black_box(&body);
+            for (o, td) in out.iter_mut().zip(black_box(&tds)) {
+                *o = evaluate(body, td);
+            }
+            black_box(&mut out);
+        })
+    });
+    group.bench_function("batch/slice", |b| {
+        b.iter(|| {
+            evaluate_many(black_box(&body), black_box(&tds), &mut out);
+            black_box(&mut out);
+        })
+    });
+
+    let mut columns = Columns::new();
+    group.bench_function("scalar/columns", |b| {
+        b.iter(|| {
+            let body = black_box(&body);
+            for (i, td) in black_box(&tds).iter().enumerate() {
+                columns.set(i, evaluate(body, td));
+            }
+            black_box(&mut columns);
+        })
+    });
+    group.bench_function("batch/columns", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_each(black_box(&body), N, |i| tds[i], |i, r| columns.set(i, r));
+            black_box(&mut columns);
+        })
+    });
+    group.finish();
+}
+
+fn wall(c: &mut Criterion) {
+    bench(c, "wall");
+}
+
+fn thread_cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench(c, "thread_cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime(WallTime));
+    targets = thread_cpu
+}
+criterion_main!(wall_time, cpu_time);
