@@ -1,5 +1,13 @@
-//! Many touchdowns of the paper's model at once: [`evaluate_each`] and [`evaluate_many`], bit
-//! for bit what [`evaluate`] gives for each touchdown, several times faster per touchdown.
+//! Many touchdowns at once: [`evaluate_each`] and [`evaluate_many`], bit for bit what
+//! [`evaluate`] gives for each touchdown, and [`evaluate_each_with`] and [`evaluate_many_with`],
+//! bit for bit what [`evaluate_with`] gives with the same options.
+//!
+//! The lanes compute the paper's model (eq. 2-13). The variants that [`evaluate_with`]
+//! computes from the paper's report (free joints, full leg, `e = 0`, any floor friction) take
+//! it from the lanes and finish each touchdown as [`evaluate_with`] does (a touchdown that
+//! slides goes through the general map on its own); the other variants (locked joints,
+//! restitution, the foot-shank leg) are evaluated by [`evaluate_with`] one touchdown at a time.
+//! `cargo bench -p footstrike-model --bench batch` measures the time per touchdown of both.
 //!
 //! ## What holds
 //!
@@ -9,18 +17,20 @@
 //! on hundreds of thousands of random touchdowns of random bodies (the model's range and far
 //! beyond it, heel and toe strikes), every error kind (NaN and infinite inputs, strike
 //! indices outside `[0, 1]`, zero and overflowing velocities) mixed into the chunks, and every
-//! batch length from 0 to 9, on the AVX2 path and on the portable one.
+//! batch length from 0 to 9, on the AVX2 path and on the portable one; and the variants'
+//! reports against [`evaluate_with`]'s, for options of both kinds and invalid ones.
 //!
 //! ## How
 //!
-//! The touchdowns go through in chunks of four ([`crate::lanes`]): the three `sin_cos` of each
-//! touchdown ([`crate::trig`], the same calls as [`evaluate`]'s), then eq. (2), (4) and the
+//! The touchdowns go through in chunks of four, one `f64` lane each: the three `sin_cos` of
+//! each touchdown ([`crate::trig`], the same calls as [`evaluate`]'s), then eq. (2), (4) and the
 //! contact-point elimination of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur
 //! complement `S = A^-1`, `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
 //! `qdot+ = qdot- - Phi^+ g`, `T_c`, `T+`, `M_e = Phi^T S Phi` and `mu_c` (eq. 6-13), each
-//! lane with the very operations, in the very order, that [`ImpactMap::new`](crate::ImpactMap::new) and [`evaluate`]
-//! perform on `f64` (including nalgebra's order of summation in its matrix products, and its
-//! products with the structural zeros of `Phi` and `M`, which decide the signs of zeros).
+//! lane with the very operations, in the very order, that
+//! [`ImpactMap::new`](crate::ImpactMap::new) and [`evaluate`] perform on `f64` (including
+//! nalgebra's order of summation in its matrix products, and its products with the structural
+//! zeros of `Phi` and `M`, which decide the signs of zeros).
 //! Every check of the scalar path (the touchdown's validation, the pivots of `M_ff`, `S`, `T`
 //! finite and nonzero, the result finite) is a per-lane test; a lane that fails any of them,
 //! or whose `T+` is zero or NaN (where `f64::max` decides the sign of a zero), is handed to
@@ -35,9 +45,11 @@ use nalgebra::{Matrix5, Vector2, Vector5};
 
 use crate::body::Body;
 use crate::error::TouchdownError;
+use crate::general::{VariantReport, evaluate_with, starts_from_the_paper, with_paper_report};
 use crate::impact::{ImpactReport, Touchdown, evaluate};
 use crate::lanes::{F64x4, LANES, Mask4};
 use crate::mass_matrix::Coefficients;
+use crate::options::ImpactOptions;
 use crate::trig::sin_cos;
 
 /// Evaluates touchdowns `0..n` of the paper's model: `result(i, evaluate(body,
@@ -67,6 +79,31 @@ where
     evaluate_each_via(CodePath::Detected, body, n, touchdown, result);
 }
 
+/// Evaluates touchdowns `0..n` with a variant of the model: `result(i, evaluate_with(body,
+/// &touchdown(i), options))` for every `i`, bit for bit, with the callbacks called as by
+/// [`evaluate_each`].
+///
+/// Which options run in the lanes: those for which [`evaluate_with`] starts from the paper's
+/// report, that is free ankle and knee, [`LegModel::Full`](crate::LegModel::Full) and
+/// `restitution == 0.0`, with any `friction` (a touchdown whose friction need exceeds the
+/// floor's coefficient then slides, computed on its own by the general map, as
+/// [`evaluate_with`] does). Every other variant (locked joints, restitution, the foot-shank
+/// leg), and options that fail [`ImpactOptions::validate`], go through [`evaluate_with`] one
+/// touchdown at a time: the same results, at the scalar speed.
+#[inline]
+pub fn evaluate_each_with<T, R>(
+    body: &Body,
+    options: &ImpactOptions,
+    n: usize,
+    touchdown: T,
+    result: R,
+) where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<VariantReport, TouchdownError>),
+{
+    evaluate_each_with_via(CodePath::Detected, body, options, n, touchdown, result);
+}
+
 /// Which code the chunks run ([`evaluate_each_via`]).
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -93,13 +130,46 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, Result<ImpactReport, TouchdownError>),
 {
-    #[cfg(target_arch = "x86_64")]
-    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (just checked).
-        return unsafe { each_avx2(body, n, &mut touchdown, &mut result) };
+    run(path, body, n, &mut touchdown, &mut |i, _: &Touchdown, r| {
+        result(i, r)
+    })
+}
+
+/// [`evaluate_each_with`] on a chosen code path; returns how many reports came from the
+/// lanes (0 for the options that do not run in them). For the tests.
+#[doc(hidden)]
+#[inline]
+pub fn evaluate_each_with_via<T, R>(
+    path: CodePath,
+    body: &Body,
+    options: &ImpactOptions,
+    n: usize,
+    mut touchdown: T,
+    mut result: R,
+) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Result<VariantReport, TouchdownError>),
+{
+    if options.validate().is_err() || !starts_from_the_paper(options) {
+        for i in 0..n {
+            result(i, evaluate_with(body, &touchdown(i), options));
+        }
+        return 0;
     }
-    let _ = path;
-    each(body, n, &mut touchdown, &mut result)
+    // evaluate_with: options.validate() (passed), then evaluate, then with_paper_report.
+    run(
+        path,
+        body,
+        n,
+        &mut touchdown,
+        &mut |i, td: &Touchdown, r| {
+            result(
+                i,
+                r.and_then(|report| with_paper_report(body, td, options, report)),
+            )
+        },
+    )
 }
 
 /// [`evaluate_each`] over a slice: `out[i] = evaluate(body, &touchdowns[i])`.
@@ -119,6 +189,47 @@ pub fn evaluate_many(
     evaluate_each(body, touchdowns.len(), |i| touchdowns[i], |i, r| out[i] = r);
 }
 
+/// [`evaluate_each_with`] over a slice: `out[i] = evaluate_with(body, &touchdowns[i],
+/// options)`.
+///
+/// # Panics
+/// If `out` is not as long as `touchdowns`.
+pub fn evaluate_many_with(
+    body: &Body,
+    options: &ImpactOptions,
+    touchdowns: &[Touchdown],
+    out: &mut [Result<VariantReport, TouchdownError>],
+) {
+    assert_eq!(
+        touchdowns.len(),
+        out.len(),
+        "evaluate_many_with: one result per touchdown"
+    );
+    evaluate_each_with(
+        body,
+        options,
+        touchdowns.len(),
+        |i| touchdowns[i],
+        |i, r| out[i] = r,
+    );
+}
+
+/// [`each`] on `path`: AVX2 where asked for and the CPU has it.
+#[inline(always)]
+fn run<T, R>(path: CodePath, body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
+{
+    #[cfg(target_arch = "x86_64")]
+    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (just checked).
+        return unsafe { each_avx2(body, n, touchdown, result) };
+    }
+    let _ = path;
+    each(body, n, touchdown, result)
+}
+
 /// [`each`] compiled for AVX2.
 ///
 /// # Safety
@@ -128,17 +239,18 @@ pub fn evaluate_many(
 unsafe fn each_avx2<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
 where
     T: FnMut(usize) -> Touchdown,
-    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
     each(body, n, touchdown, result)
 }
 
 /// The chunks, then the rest one by one; returns how many results came from the lanes.
+/// `result` gets each touchdown with its outcome.
 #[inline(always)]
 fn each<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
 where
     T: FnMut(usize) -> Touchdown,
-    R: FnMut(usize, Result<ImpactReport, TouchdownError>),
+    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
     let k = Coefficients::of(body);
     let l_f = body.params().l_f;
@@ -157,15 +269,16 @@ where
             // caller that reads a few fields makes the others dead code.
             if chunk.ok.lane(l) {
                 in_lanes += 1;
-                result(i + l, Ok(chunk.report(l)));
+                result(i + l, td, Ok(chunk.report(l)));
             } else {
-                result(i + l, evaluate(body, td));
+                result(i + l, td, evaluate(body, td));
             }
         }
         i += LANES;
     }
     while i < n {
-        result(i, evaluate(body, &touchdown(i)));
+        let td = touchdown(i);
+        result(i, &td, evaluate(body, &td));
         i += 1;
     }
     in_lanes

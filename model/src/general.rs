@@ -87,26 +87,48 @@ pub fn evaluate_with(
     options: &ImpactOptions,
 ) -> Result<VariantReport, TouchdownError> {
     options.validate()?;
-    let (ankle, knee) = options.locked_rows();
-    let free = !ankle && !knee && options.leg == LegModel::Full;
-    if free && options.restitution == 0.0 {
+    if starts_from_the_paper(options) {
         let report = evaluate(body, touchdown)?;
-        let need = friction_ratio(&report.impulse);
-        let sticks = match options.friction {
-            None => true,
-            Some(mu) => need.is_some_and(|f| f <= mu),
-        };
-        if sticks {
-            return Ok(VariantReport {
-                report,
-                friction_needed: need,
-                joint_impulse: Vector2::zeros(),
-                slid: false,
-                slip_velocity: 0.0,
-            });
-        }
+        return with_paper_report(body, touchdown, options, report);
     }
     touchdown.validate()?;
+    let (ankle, knee) = options.locked_rows();
+    general(body, touchdown, options, ankle, knee)
+}
+
+/// Whether [`evaluate_with`] starts from the paper's report ([`evaluate`]): free joints, the
+/// full leg and a plastic contact (`e = 0`), whatever the friction.
+pub(crate) fn starts_from_the_paper(options: &ImpactOptions) -> bool {
+    let (ankle, knee) = options.locked_rows();
+    !ankle && !knee && options.leg == LegModel::Full && options.restitution == 0.0
+}
+
+/// The rest of [`evaluate_with`] for options that [`starts_from_the_paper`], given
+/// `report = evaluate(body, touchdown)`: the sticking impulse's friction need
+/// `|Lambda_t / Lambda_n|`, and the paper's result when the floor's friction covers it;
+/// otherwise the sliding impact of the general map.
+pub(crate) fn with_paper_report(
+    body: &Body,
+    touchdown: &Touchdown,
+    options: &ImpactOptions,
+    report: ImpactReport,
+) -> Result<VariantReport, TouchdownError> {
+    let need = friction_ratio(&report.impulse);
+    let sticks = match options.friction {
+        None => true,
+        Some(mu) => need.is_some_and(|f| f <= mu),
+    };
+    if sticks {
+        return Ok(VariantReport {
+            report,
+            friction_needed: need,
+            joint_impulse: Vector2::zeros(),
+            slid: false,
+            slip_velocity: 0.0,
+        });
+    }
+    touchdown.validate()?;
+    let (ankle, knee) = options.locked_rows();
     general(body, touchdown, options, ankle, knee)
 }
 

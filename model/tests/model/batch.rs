@@ -10,10 +10,16 @@
 //! where the CPU has it, and the portable one), every batch length from 0 to 9, and the order
 //! in which the callbacks are called. The lanes must also do the work: almost every valid
 //! touchdown's report comes from them, not from the scalar fallback.
+//!
+//! The same for `evaluate_each_with` and `evaluate_many_with` against `evaluate_with`, for
+//! the options that run in the lanes (the paper's, and the paper's with a floor friction,
+//! under which some touchdowns slide) and for those that go through `evaluate_with` one by one
+//! (locked joints, restitution, the foot-shank leg, invalid options).
 
 use footstrike_model::{
-    Body, BodyParameters, CodePath, ImpactReport, Touchdown, TouchdownError, evaluate,
-    evaluate_each, evaluate_each_via, evaluate_many,
+    Body, BodyParameters, CodePath, ImpactOptions, ImpactReport, Joint, LegModel, Touchdown,
+    TouchdownError, VariantReport, evaluate, evaluate_each, evaluate_each_via,
+    evaluate_each_with_via, evaluate_many, evaluate_many_with, evaluate_with,
 };
 
 /// xorshift64: deterministic, no dependency.
@@ -287,4 +293,153 @@ fn evaluate_many_needs_one_slot_per_touchdown() {
     let tds = [Touchdown::new([0.0; 5], [0.0, -1.0, 0.0, 0.0, 0.0], 0.5); 3];
     let mut out = vec![Err(TouchdownError::ZeroKineticEnergy); 2];
     evaluate_many(&Body::table_1(), &tds, &mut out);
+}
+
+/// The paper's options with a floor friction run in the lanes; the other variants do not.
+fn option_cases() -> Vec<(ImpactOptions, bool)> {
+    let paper = ImpactOptions::PAPER;
+    let friction = |mu: f64| ImpactOptions {
+        friction: Some(mu),
+        ..paper
+    };
+    vec![
+        (paper, true),
+        (friction(0.0), true),
+        (friction(0.3), true),
+        (friction(1e9), true),
+        (
+            ImpactOptions {
+                ankle: Joint::Locked,
+                ..paper
+            },
+            false,
+        ),
+        (
+            ImpactOptions {
+                knee: Joint::Locked,
+                ..paper
+            },
+            false,
+        ),
+        (ImpactOptions::RIGID_LEG, false),
+        (
+            ImpactOptions {
+                restitution: 0.5,
+                ..paper
+            },
+            false,
+        ),
+        (
+            ImpactOptions {
+                leg: LegModel::FootShank,
+                ..paper
+            },
+            false,
+        ),
+        (
+            ImpactOptions {
+                restitution: 2.0,
+                ..paper
+            },
+            false,
+        ),
+        (friction(f64::NAN), false),
+        (friction(-1.0), false),
+    ]
+}
+
+/// Every f64 of a variant report, as bits, and its flags.
+fn variant_bits(r: &VariantReport) -> (Vec<u64>, Option<u64>, bool) {
+    let mut bits = report_bits(&r.report);
+    bits.extend(r.joint_impulse.iter().map(|x| x.to_bits()));
+    bits.push(r.slip_velocity.to_bits());
+    (bits, r.friction_needed.map(f64::to_bits), r.slid)
+}
+
+type VariantOutcome = Result<VariantReport, TouchdownError>;
+
+fn assert_same_variant(
+    i: usize,
+    td: &Touchdown,
+    options: &ImpactOptions,
+    want: &VariantOutcome,
+    got: &VariantOutcome,
+) {
+    match (want, got) {
+        (Ok(a), Ok(b)) => assert_eq!(
+            variant_bits(a),
+            variant_bits(b),
+            "touchdown {i} {td:?} {options:?}:\nevaluate_with {a:?}\nbatched       {b:?}"
+        ),
+        (Err(a), Err(b)) => {
+            assert_eq!(
+                error_key(a),
+                error_key(b),
+                "touchdown {i} {td:?} {options:?}"
+            )
+        }
+        _ => panic!("touchdown {i} {td:?} {options:?}: evaluate_with {want:?}, batched {got:?}"),
+    }
+}
+
+#[test]
+fn batched_variants_are_evaluate_with_s_bit_for_bit() {
+    let mut rng = Rng(0x6A09_E667_F3BC_C908);
+    let mut slid = 0;
+    for (k, (options, in_lanes_expected)) in option_cases().into_iter().enumerate() {
+        let body = body(&mut rng, k % 3);
+        for n in [0, 1, 3, 4, 5, 9, 4001] {
+            let tds: Vec<Touchdown> = (0..n).map(|_| touchdown(&mut rng, 0.05)).collect();
+            let want: Vec<VariantOutcome> = tds
+                .iter()
+                .map(|td| evaluate_with(&body, td, &options))
+                .collect();
+            slid += want
+                .iter()
+                .filter(|r| r.as_ref().is_ok_and(|v| v.slid))
+                .count();
+            let valid = want.iter().filter(|r| r.is_ok()).count();
+            for path in [CodePath::Detected, CodePath::Portable] {
+                let mut got: Vec<VariantOutcome> = Vec::with_capacity(n);
+                let mut asked = 0;
+                let in_lanes = evaluate_each_with_via(
+                    path,
+                    &body,
+                    &options,
+                    n,
+                    |i| {
+                        assert_eq!(i, asked, "touchdowns are asked for in order, once each");
+                        asked += 1;
+                        tds[i]
+                    },
+                    |i, r| {
+                        assert_eq!(i, got.len(), "results come in order, once each");
+                        got.push(r);
+                    },
+                );
+                assert_eq!((asked, got.len()), (n, n));
+                for (i, td) in tds.iter().enumerate() {
+                    assert_same_variant(i, td, &options, &want[i], &got[i]);
+                }
+                if in_lanes_expected {
+                    assert!(in_lanes <= n);
+                    if n > 1000 {
+                        assert!(
+                            in_lanes * 100 > valid * 80,
+                            "{in_lanes} of {valid} in lanes, {options:?}"
+                        );
+                    }
+                } else {
+                    assert_eq!(in_lanes, 0, "{options:?}");
+                }
+            }
+            let mut out: Vec<VariantOutcome> = vec![Err(TouchdownError::ZeroKineticEnergy); n];
+            evaluate_many_with(&body, &options, &tds, &mut out);
+            for (i, td) in tds.iter().enumerate() {
+                assert_same_variant(i, td, &options, &want[i], &out[i]);
+            }
+        }
+    }
+    // The friction-limited cases did slide somewhere (the general map's part of the batch).
+    assert!(slid > 100, "{slid} touchdowns slid");
 }
