@@ -14,8 +14,9 @@
 //! - `scalar/slice`, `batch/slice`: the results written to a slice of N results
 //!   (`out[i] = evaluate(..)` in a loop, and [`evaluate_many`]): 100 000 reports of about
 //!   half a kilobyte each, so this also measures the stores to memory.
-//! - `scalar/columns`, `batch/columns`: a few fields of each report written to columns, as a
-//!   caller that fills arrays does; the fields it does not read need not be computed.
+//! - `scalar/columns`, `batch/columns`: the fields the Python package returns (`qdot+`, `T`,
+//!   `T+`, `T_c`, `T_c / T`, `m_e`, `mu_c`, `Lambda`) written to columns, as a caller that
+//!   fills arrays does; the matrices it does not read need not be computed.
 //!
 //! Each runs twice, in group `wall` (wall-clock time) and in group `thread_cpu` (CPU time of
 //! the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other work,
@@ -114,31 +115,36 @@ impl Measurement for ThreadCpuTime {
     }
 }
 
-/// The columns a caller fills: `T_c / T`, `m_e`, `mu_c`, `qdot+_y`.
+/// The columns a caller fills, those of the Python package's `evaluate`: `qdot+`, `T`, `T+`,
+/// `T_c`, `T_c / T`, `m_e`, `mu_c` and `Lambda` (not the matrices `M_e` and `P_c`).
 struct Columns {
-    cmske_ratio: Vec<f64>,
-    effective_mass: Vec<f64>,
-    critical_friction: Vec<f64>,
-    qdot_plus_y: Vec<f64>,
+    qdot_plus: Vec<[f64; 5]>,
+    scalars: Vec<[f64; 6]>,
+    impulse: Vec<[f64; 2]>,
 }
 
 impl Columns {
     fn new() -> Self {
         Columns {
-            cmske_ratio: vec![0.0; N],
-            effective_mass: vec![0.0; N],
-            critical_friction: vec![0.0; N],
-            qdot_plus_y: vec![0.0; N],
+            qdot_plus: vec![[0.0; 5]; N],
+            scalars: vec![[0.0; 6]; N],
+            impulse: vec![[0.0; 2]; N],
         }
     }
 
     #[inline(always)]
     fn set(&mut self, i: usize, r: Result<ImpactReport, TouchdownError>) {
         let r = r.expect("valid touchdowns");
-        self.cmske_ratio[i] = r.cmske_ratio;
-        self.effective_mass[i] = r.effective_mass;
-        self.critical_friction[i] = r.critical_friction;
-        self.qdot_plus_y[i] = r.qdot_plus[1];
+        self.qdot_plus[i] = r.qdot_plus.into();
+        self.scalars[i] = [
+            r.kinetic_energy,
+            r.kinetic_energy_after,
+            r.cmske,
+            r.cmske_ratio,
+            r.effective_mass,
+            r.critical_friction,
+        ];
+        self.impulse[i] = r.impulse.into();
     }
 }
 

@@ -264,16 +264,23 @@ where
             touchdown(i + 3),
         ];
         let chunk = Chunk::new(&k, l_f, &tds);
-        for (l, td) in tds.iter().enumerate() {
-            // Two calls rather than one of a merged value: each is inlined on its own, so a
-            // caller that reads a few fields makes the others dead code.
-            if chunk.ok.lane(l) {
-                in_lanes += 1;
-                result(i + l, td, Ok(chunk.report(l)));
-            } else {
-                result(i + l, td, evaluate(body, td));
-            }
+        // Lane by lane with constant lane numbers, so that each lane's values are register
+        // extracts and the fields a caller does not read are dead code. Two calls rather than
+        // one of a merged value: each is inlined on its own.
+        macro_rules! hand_over {
+            ($l:expr) => {
+                if chunk.ok.lane($l) {
+                    in_lanes += 1;
+                    result(i + $l, &tds[$l], Ok(chunk.report($l)));
+                } else {
+                    result(i + $l, &tds[$l], scalar(body, &tds[$l]));
+                }
+            };
         }
+        hand_over!(0);
+        hand_over!(1);
+        hand_over!(2);
+        hand_over!(3);
         i += LANES;
     }
     while i < n {
@@ -282,6 +289,13 @@ where
         i += 1;
     }
     in_lanes
+}
+
+/// [`evaluate`] for the lanes that failed a check: out of line, the rare case.
+#[cold]
+#[inline(never)]
+fn scalar(body: &Body, td: &Touchdown) -> Result<ImpactReport, TouchdownError> {
+    evaluate(body, td)
 }
 
 /// The reports of four touchdowns, one lane each, and which lanes passed every check.
