@@ -343,7 +343,15 @@ impl Chunk {
                 sc[2 * a + 1][l] = cos;
             }
         }
-        let [s_a, c_a, s_b, c_b, s_g, c_g] = sc.map(F64x4);
+        // (Not `sc.map(F64x4)`: `array::map` is not always inlined.)
+        let [s_a, c_a, s_b, c_b, s_g, c_g] = [
+            F64x4(sc[0]),
+            F64x4(sc[1]),
+            F64x4(sc[2]),
+            F64x4(sc[3]),
+            F64x4(sc[4]),
+            F64x4(sc[5]),
+        ];
 
         // mass_matrix (eq. 2).
         let s_ab = s_a * c_b + c_a * s_b;

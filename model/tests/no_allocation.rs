@@ -8,8 +8,8 @@ use std::cell::Cell;
 use std::hint::black_box;
 
 use footstrike_model::{
-    Body, BodyParameters, ImpactMap, Landmarks, Touchdown, constraint_jacobian, evaluate,
-    mass_matrix,
+    Body, BodyParameters, ImpactMap, ImpactOptions, Landmarks, Touchdown, TouchdownError,
+    constraint_jacobian, evaluate, evaluate_each_with, evaluate_many, mass_matrix,
 };
 
 struct Counting;
@@ -108,7 +108,45 @@ fn evaluation_does_not_allocate() {
     assert_eq!(n, 0, "{n} heap allocations in {} evaluations", ok + errors);
 }
 
-/// The counter does count: the test above could fail.
+#[test]
+fn batched_evaluation_does_not_allocate() {
+    let body = Body::table_1();
+    let tds = inputs();
+    let mut out = vec![Err(TouchdownError::ZeroKineticEnergy); tds.len()];
+    // A floor friction under which some touchdowns slide: the general map's part too.
+    let options = ImpactOptions {
+        friction: Some(0.05),
+        ..ImpactOptions::PAPER
+    };
+    let (mut ok, mut slid) = (0, 0);
+    let n = allocations_during(|| {
+        evaluate_many(black_box(&body), black_box(&tds), &mut out);
+        evaluate_each_with(
+            black_box(&body),
+            black_box(&options),
+            tds.len(),
+            |i| tds[i],
+            |_, r| {
+                if let Ok(v) = &r {
+                    ok += 1;
+                    slid += usize::from(v.slid);
+                }
+                let _ = black_box(r);
+            },
+        );
+    });
+    assert_eq!(out.iter().filter(|r| r.is_ok()).count(), 50);
+    assert_eq!(ok, 50);
+    assert!(slid > 0, "no touchdown slid");
+    assert_eq!(
+        n,
+        0,
+        "{n} heap allocations in {} batched evaluations",
+        2 * tds.len()
+    );
+}
+
+/// The counter does count: the tests above could fail.
 #[test]
 fn the_counter_sees_allocations() {
     let n = allocations_during(|| {
