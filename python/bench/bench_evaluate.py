@@ -68,7 +68,7 @@ def main() -> None:
     ref = numpy_model.evaluate(params, q, qdot, s)
     worst = max(
         float(np.max(np.abs(ours[k] - ref[k]) / np.maximum(np.abs(ref[k]), 1.0)))
-        for k in footstrike.RESULT_KEYS
+        for k in footstrike.PAPER_RESULT_KEYS
     )
 
     t_fs = best(lambda: footstrike.evaluate(q, qdot, s), args.repeat)

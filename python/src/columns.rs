@@ -123,6 +123,14 @@ impl<'a> Inputs<'a> {
         ImpactOptions::from(self.options(i))
     }
 
+    /// The model's options of every row, when all rows have the same (the restitution and
+    /// the friction given once, not per row).
+    pub fn shared_impact_options(&self) -> Option<ImpactOptions> {
+        let one = |v: &[f64]| v.len() == 1;
+        (one(self.options.restitution) && self.options.friction.is_none_or(one))
+            .then(|| self.impact_options(0))
+    }
+
     /// The touchdown of row `i` as the version-2 message `footstrike send` builds for an
     /// input line (default body, sequence = row, the row's options).
     pub fn state(&self, i: usize) -> TouchdownStateV2 {

@@ -1,7 +1,7 @@
 //! `evaluate`: the impact model over N touchdowns, on all cores, without the GIL.
 
 use footstrike::evaluation::{error_message, result_fields};
-use footstrike_model::{Body, evaluate_with};
+use footstrike_model::{Body, TouchdownError, VariantReport, evaluate_each_with, evaluate_with};
 use footstrike_msgs::{JointSetting, LegSetting, ModelOptions};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -38,15 +38,33 @@ pub fn evaluate_columns(inputs: &Inputs<'_>, body: &Body) -> Columns {
     columns
 }
 
-/// Evaluates the rows of one run; returns the messages of the rejected ones.
+/// Evaluates the rows of one run; returns the messages of the rejected ones. Rows that share
+/// their options go through [`evaluate_each_with`] (four touchdowns at a time, the same bits
+/// as [`evaluate_with`] for each), rows with options of their own through [`evaluate_with`].
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
-    for i in rows.start()..rows.start() + rows.len() {
-        match evaluate_with(body, &inputs.touchdown(i), &inputs.impact_options(i)) {
-            Ok(report) => rows.set(i, &result_fields(&report)),
-            Err(e) => {
-                rows.set_missing(i);
-                errors.push((i, error_message(&e)));
+    let (start, len) = (rows.start(), rows.len());
+    let mut put = |i: usize, outcome: Result<VariantReport, TouchdownError>| match outcome {
+        Ok(report) => rows.set(i, &result_fields(&report)),
+        Err(e) => {
+            rows.set_missing(i);
+            errors.push((i, error_message(&e)));
+        }
+    };
+    match inputs.shared_impact_options() {
+        Some(options) => evaluate_each_with(
+            body,
+            &options,
+            len,
+            |k| inputs.touchdown(start + k),
+            |k, outcome| put(start + k, outcome),
+        ),
+        None => {
+            for i in start..start + len {
+                put(
+                    i,
+                    evaluate_with(body, &inputs.touchdown(i), &inputs.impact_options(i)),
+                );
             }
         }
     }
