@@ -87,112 +87,234 @@ fn height_above_floor(track: &Track, up: &Vector3<f64>) -> Vec<Option<f64>> {
     track.iter().map(|p| p.map(|p| p.dot(up) - floor)).collect()
 }
 
-/// Contacts of one plate: `(onset sample, end sample if any)`.
+/// A plate contact found by [`ContactDetector`]: its onset sample and, once known, its end
+/// (the first sample below `off_n`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Contact {
+    /// First sample of the contact above `off_n`.
+    pub onset: usize,
+    /// First sample after it below `off_n`; `None` while the contact goes on.
+    pub end: Option<usize>,
+}
+
+/// The force threshold detection of one plate, sample by sample: what [`plate_contacts`]
+/// finds in a whole recording, found as the samples arrive. A contact starts when the force
+/// reaches `on_n` after the plate was below `off_n`; its onset is the first sample of the run
+/// above `off_n` that leads to it (all arrived already). It is confirmed at the first sample at
+/// which it has lasted `min_contact_s` (or at its end, when it lasted that long): from samples
+/// up to `min_contact_s` after the onset, never later. A NaN sample (lost) ends a contact and
+/// a run, as in a whole recording.
+#[derive(Debug, Clone)]
+pub struct ContactDetector {
+    on_n: f64,
+    off_n: f64,
+    min_contact_s: f64,
+    /// The plate was below `off_n` since the last contact (or the start).
+    armed: bool,
+    /// Index of the next sample.
+    next: usize,
+    /// First sample (index, time) of the current run above `off_n`.
+    run_start: Option<(usize, f64)>,
+    /// The contact in progress: onset sample, onset time, confirmed.
+    current: Option<(usize, f64, bool)>,
+}
+
+/// What one sample told a [`ContactDetector`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactEvent {
+    /// A contact has lasted `min_contact_s`: a touchdown at sample `onset`.
+    Confirmed {
+        /// Onset sample.
+        onset: usize,
+        /// The end, when the contact ended at the sample that confirmed it.
+        end: Option<usize>,
+    },
+    /// The confirmed contact that began at `onset` ended at sample `end`.
+    Ended {
+        /// Onset sample.
+        onset: usize,
+        /// First sample below `off_n`.
+        end: usize,
+    },
+}
+
+impl ContactDetector {
+    /// A detector with the manifest's thresholds.
+    pub fn new(d: &Detection) -> ContactDetector {
+        ContactDetector {
+            on_n: d.on_n,
+            off_n: d.off_n,
+            min_contact_s: d.min_contact_s,
+            armed: false,
+            next: 0,
+            run_start: None,
+            current: None,
+        }
+    }
+
+    /// Number of samples fed so far.
+    pub fn samples(&self) -> usize {
+        self.next
+    }
+
+    /// Feeds the next sample: `u` the force along up (N), `t` its time (s).
+    pub fn push(&mut self, u: f64, t: f64) -> Option<ContactEvent> {
+        let i = self.next;
+        self.next += 1;
+        if u > self.off_n {
+            self.run_start.get_or_insert((i, t));
+        } else {
+            self.run_start = None;
+        }
+        if self.current.is_none() {
+            if !self.armed {
+                self.armed = u < self.off_n;
+                return None;
+            }
+            if u < self.on_n || u.is_nan() {
+                return None;
+            }
+            let (onset, t0) = self.run_start.unwrap_or((i, t));
+            self.current = Some((onset, t0, false));
+        }
+        let (onset, t0, confirmed) = self.current.expect("a contact in progress");
+        let long_enough = t - t0 >= self.min_contact_s;
+        if u >= self.off_n {
+            if !confirmed && long_enough {
+                self.current = Some((onset, t0, true));
+                return Some(ContactEvent::Confirmed { onset, end: None });
+            }
+            return None;
+        }
+        // Below off_n (or lost): the contact ends at sample i, which arms the next one.
+        self.current = None;
+        self.armed = true;
+        match (confirmed, long_enough) {
+            (true, _) => Some(ContactEvent::Ended { onset, end: i }),
+            (false, true) => Some(ContactEvent::Confirmed {
+                onset,
+                end: Some(i),
+            }),
+            (false, false) => None,
+        }
+    }
+
+    /// At the end of the recording: a contact still going on that reached `on_n` counts
+    /// however short (as in [`plate_contacts`]).
+    pub fn finish(&mut self) -> Option<ContactEvent> {
+        let (onset, _, confirmed) = self.current.take()?;
+        (!confirmed).then_some(ContactEvent::Confirmed { onset, end: None })
+    }
+}
+
+/// Contacts of one plate: `(onset sample, end sample if any)`: [`ContactDetector`] run over
+/// the whole recording.
 pub fn plate_contacts(
     plate: &PlateData,
     up: &Vector3<f64>,
     d: &Detection,
 ) -> Vec<(usize, Option<usize>)> {
-    let u: Vec<f64> = plate
-        .force
-        .iter()
-        .map(|f| Vector3::from(*f).dot(up))
-        .collect();
-    let mut out = Vec::new();
-    let mut armed = false;
-    let mut i = 0;
-    while i < u.len() {
-        if !armed {
-            armed = u[i] < d.off_n;
-            i += 1;
-            continue;
+    let mut det = ContactDetector::new(d);
+    let mut out: Vec<(usize, Option<usize>)> = Vec::new();
+    let record = |ev: Option<ContactEvent>, out: &mut Vec<(usize, Option<usize>)>| match ev {
+        Some(ContactEvent::Confirmed { onset, end }) => out.push((onset, end)),
+        Some(ContactEvent::Ended { onset, end }) => {
+            if let Some(c) = out.iter_mut().rev().find(|c| c.0 == onset) {
+                c.1 = Some(end);
+            }
         }
-        if u[i] >= d.on_n {
-            let mut onset = i;
-            while onset > 0 && u[onset - 1] > d.off_n {
-                onset -= 1;
-            }
-            let mut end = i;
-            while end < u.len() && u[end] >= d.off_n {
-                end += 1;
-            }
-            let end = (end < u.len()).then_some(end);
-            let last = end.unwrap_or(u.len() - 1);
-            // A contact cut off by the end of the recording reached on_n: keep it.
-            if end.is_none() || plate.times[last] - plate.times[onset] >= d.min_contact_s {
-                out.push((onset, end));
-            }
-            armed = end.is_some();
-            i = last + 1;
-        } else {
-            i += 1;
+        None => {}
+    };
+    for (f, &t) in plate.force.iter().zip(&plate.times) {
+        let ev = det.push(Vector3::from(*f).dot(up), t);
+        record(ev, &mut out);
+    }
+    record(det.finish(), &mut out);
+    out
+}
+
+/// Per leg, the height of its lowest landmark (heel or toe) above that landmark's floor level
+/// (2nd percentile over the frames of the trial given), frame by frame: what decides which
+/// foot landed on a plate under both.
+pub struct LowestHeights<'a> {
+    times: &'a [f64],
+    lowest: Vec<(Foot, Track)>,
+}
+
+impl<'a> LowestHeights<'a> {
+    /// The heights over `trial`'s frames.
+    pub fn new(trial: &'a Trial) -> LowestHeights<'a> {
+        let up = trial.plane.up;
+        let lowest = trial
+            .legs
+            .iter()
+            .map(|l| {
+                let h = height_above_floor(&l.heel, &up);
+                let t = height_above_floor(&l.toe, &up);
+                // Either landmark will do: a foot marker's gap must not move a contact to the
+                // other foot.
+                let low = h
+                    .iter()
+                    .zip(&t)
+                    .map(|(a, b)| match (a, b) {
+                        (Some(a), Some(b)) => Some(a.min(*b)),
+                        (Some(x), None) | (None, Some(x)) => Some(*x),
+                        (None, None) => None,
+                    })
+                    .map(|h| h.map(|h| Vector3::new(h, 0.0, 0.0)))
+                    .collect();
+                (l.foot, low)
+            })
+            .collect();
+        LowestHeights {
+            times: &trial.markers.times,
+            lowest,
         }
     }
-    out
+
+    /// The foot of a contact starting at `t` on a plate under `plate`: the plate's own, or for
+    /// [`PlateFoot::Either`] the foot whose lowest landmark is nearest its floor (the only
+    /// unseen foot when the only seen one is in the air).
+    pub fn foot_at(&self, plate: PlateFoot, t: f64, d: &Detection) -> Foot {
+        match plate {
+            PlateFoot::Left => Foot::Left,
+            PlateFoot::Right => Foot::Right,
+            PlateFoot::Either => {
+                let known: Vec<(Foot, f64)> = self
+                    .lowest
+                    .iter()
+                    .filter_map(|(f, low)| Some((*f, at_time(low, self.times, t)?.x)))
+                    .collect();
+                let unknown: Vec<Foot> = self
+                    .lowest
+                    .iter()
+                    .map(|(f, _)| *f)
+                    .filter(|f| !known.iter().any(|(k, _)| k == f))
+                    .collect();
+                match (known.as_slice(), unknown.as_slice()) {
+                    // The only seen foot is in the air: the contact is the unseen one's.
+                    ([(_, h)], [u]) if *h > d.height_off_m => *u,
+                    _ => known
+                        .iter()
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .map_or(Foot::Unknown, |(f, _)| *f),
+                }
+            }
+        }
+    }
 }
 
 /// Touchdowns from the force plates of `trial`, in time order.
 pub fn from_force(trial: &Trial, d: &Detection) -> Vec<Touchdown> {
     let up = trial.plane.up;
-    let times = &trial.markers.times;
-    // Per leg: height of the lowest landmark above its floor, frame by frame.
-    let lowest: Vec<(Foot, Vec<Option<f64>>)> = trial
-        .legs
-        .iter()
-        .map(|l| {
-            let h = height_above_floor(&l.heel, &up);
-            let t = height_above_floor(&l.toe, &up);
-            // Either landmark will do: a foot marker's gap must not move a contact to the
-            // other foot.
-            let low = h
-                .iter()
-                .zip(&t)
-                .map(|(a, b)| match (a, b) {
-                    (Some(a), Some(b)) => Some(a.min(*b)),
-                    (Some(x), None) | (None, Some(x)) => Some(*x),
-                    (None, None) => None,
-                })
-                .collect();
-            (l.foot, low)
-        })
-        .collect();
-    let height_at = |low: &Vec<Option<f64>>, t: f64| -> Option<f64> {
-        let track: Track = low
-            .iter()
-            .map(|h| h.map(|h| Vector3::new(h, 0.0, 0.0)))
-            .collect();
-        at_time(&track, times, t).map(|v| v.x)
-    };
+    let heights = LowestHeights::new(trial);
     let mut all = Vec::new();
     for (pi, plate) in trial.plates.iter().enumerate() {
         for (onset, end) in plate_contacts(plate, &up, d) {
             let t = plate.times[onset];
-            let foot = match plate.foot {
-                PlateFoot::Left => Foot::Left,
-                PlateFoot::Right => Foot::Right,
-                PlateFoot::Either => {
-                    let known: Vec<(Foot, f64)> = lowest
-                        .iter()
-                        .filter_map(|(f, low)| Some((*f, height_at(low, t)?)))
-                        .collect();
-                    let unknown: Vec<Foot> = lowest
-                        .iter()
-                        .map(|(f, _)| *f)
-                        .filter(|f| !known.iter().any(|(k, _)| k == f))
-                        .collect();
-                    match (known.as_slice(), unknown.as_slice()) {
-                        // The only seen foot is in the air: the contact is the unseen one's.
-                        ([(_, h)], [u]) if *h > d.height_off_m => *u,
-                        _ => known
-                            .iter()
-                            .min_by(|a, b| a.1.total_cmp(&b.1))
-                            .map_or(Foot::Unknown, |(f, _)| *f),
-                    }
-                }
-            };
             all.push(Touchdown {
                 time_s: t,
-                foot,
+                foot: heights.foot_at(plate.foot, t, d),
                 contact_end_s: end.map(|e| plate.times[e]),
                 source: Source::Force {
                     plate: pi,
@@ -273,19 +395,35 @@ pub fn from_kinematics(trial: &Trial, d: &Detection) -> Vec<Touchdown> {
     min_interval(all, d.min_interval_s)
 }
 
+/// Per foot, the time of the last touchdown kept: drops touchdowns closer than `min_s` to
+/// the previous kept one of the same foot, fed in time order (the same rule for a whole
+/// recording and for touchdowns as they are found).
+#[derive(Debug, Clone, Default)]
+pub struct MinInterval {
+    last: Vec<(Foot, f64)>,
+}
+
+impl MinInterval {
+    /// Whether `td` is kept (and then remembered as its foot's last).
+    pub fn keep(&mut self, td: &Touchdown, min_s: f64) -> bool {
+        match self.last.iter_mut().find(|(f, _)| *f == td.foot) {
+            Some((_, t)) if td.time_s - *t < min_s => false,
+            Some((_, t)) => {
+                *t = td.time_s;
+                true
+            }
+            None => {
+                self.last.push((td.foot, td.time_s));
+                true
+            }
+        }
+    }
+}
+
 /// Drops touchdowns closer than `min_s` to the previous kept one of the same foot.
 fn min_interval(all: Vec<Touchdown>, min_s: f64) -> Vec<Touchdown> {
-    let mut last: Vec<(Foot, f64)> = Vec::new();
-    let mut out = Vec::with_capacity(all.len());
-    for td in all {
-        match last.iter_mut().find(|(f, _)| *f == td.foot) {
-            Some((_, t)) if td.time_s - *t < min_s => continue,
-            Some((_, t)) => *t = td.time_s,
-            None => last.push((td.foot, td.time_s)),
-        }
-        out.push(td);
-    }
-    out
+    let mut rule = MinInterval::default();
+    all.into_iter().filter(|td| rule.keep(td, min_s)).collect()
 }
 
 #[cfg(test)]

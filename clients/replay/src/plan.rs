@@ -65,33 +65,41 @@ pub fn from_trial(trial: &Trial) -> Vec<Item> {
     };
     tds.iter()
         .enumerate()
-        .map(|(i, td)| {
-            let est = estimate(trial, td);
-            Item {
-                id: i as u64,
-                time_s: Some(td.time_s),
-                foot: td.foot,
-                strike_source: est.as_ref().ok().map(|e| e.strike_source),
-                strike: est.as_ref().ok().map(|e| e.strike),
-                label: trial.strike_label(td.foot),
-                filled: filled_near(trial, td),
-                measured: measure_step(trial, td, &tds, est.as_ref().ok().map(|e| &e.strike)),
-                state: est
-                    .map(|e| {
-                        let mut s = TouchdownState::new(
-                            SourceId::new(m.ids.pipeline, m.ids.subject, td.foot),
-                            i as u64,
-                            e.strike_index,
-                            e.q,
-                            e.qdot,
-                        );
-                        s.body_id = m.ids.body_id;
-                        s
-                    })
-                    .map_err(|e| e.message),
-            }
-        })
+        .map(|(i, td)| item_of(trial, i as u64, td, Some(&tds)))
         .collect()
+}
+
+/// The item of touchdown `td` of `trial` with id `id` (also its sequence number): its state
+/// ([`estimate`]), strike, label, the markers filled near it and, given every touchdown of
+/// the trial (`all`, for the flight time), the plate's numbers of its step; a touchdown found
+/// as a capture arrives has none of these yet (`None`).
+pub fn item_of(trial: &Trial, id: u64, td: &Touchdown, all: Option<&[Touchdown]>) -> Item {
+    let m = &trial.manifest.manifest;
+    let est = estimate(trial, td);
+    Item {
+        id,
+        time_s: Some(td.time_s),
+        foot: td.foot,
+        strike_source: est.as_ref().ok().map(|e| e.strike_source),
+        strike: est.as_ref().ok().map(|e| e.strike),
+        label: trial.strike_label(td.foot),
+        filled: filled_near(trial, td),
+        measured: all
+            .and_then(|all| measure_step(trial, td, all, est.as_ref().ok().map(|e| &e.strike))),
+        state: est
+            .map(|e| {
+                let mut s = TouchdownState::new(
+                    SourceId::new(m.ids.pipeline, m.ids.subject, td.foot),
+                    id,
+                    e.strike_index,
+                    e.q,
+                    e.qdot,
+                );
+                s.body_id = m.ids.body_id;
+                s
+            })
+            .map_err(|e| e.message),
+    }
 }
 
 /// The plate's numbers of touchdown `td` ([`crate::measured`]); the foot's point above the COP

@@ -61,48 +61,189 @@ pub fn replay(items: &[Item], ids: Ids, opts: &Options) -> Result<Vec<Outcome>, 
     session.finish()
 }
 
-/// One replay in progress: the connected client and what became of each item so far.
-struct Session<'a> {
+/// The pipeline number of `ids`, or one picked from the process id and the clock for 0.
+pub fn pipeline_of(ids: Ids) -> u32 {
+    if ids.pipeline != 0 {
+        ids.pipeline
+    } else {
+        (std::process::id() ^ (unix_ns() as u32)).max(1)
+    }
+}
+
+/// Touchdowns to the daemon and their outcomes back, each touchdown known by the caller's key
+/// (an item's index): the readiness handshake on connecting, each state stamped with the
+/// pipeline and subject, its foot and the next sequence number of its source and published on
+/// the version-2 services with the model options; replies matched by `(source, sequence)`.
+/// Every key sent ends with exactly one outcome: the result, or an error (result lost, no
+/// answer within the timeout).
+pub struct Publisher {
     client: Client<V2>,
-    opts: &'a Options,
+    model: ModelOptions,
+    result_timeout: Duration,
     /// `SourceId::pipeline` of every message.
     pipeline: u32,
     /// `SourceId::subject` of every message.
     subject: u16,
-    /// Per item: its outcome once known (items without a state start with their error).
-    outcomes: Vec<Option<Outcome>>,
-    /// Item index of each touchdown sent and not yet answered.
+    /// Key of each touchdown sent and not yet answered.
     waiting: HashMap<Ticket, usize>,
     /// The next sequence number per source.
     next_seq: HashMap<SourceId, u64>,
+}
+
+impl Publisher {
+    /// Connects to the daemon at `opts.prefix` (waiting up to `opts.ready_timeout` for its
+    /// readiness answer) as `pipeline`, `subject`.
+    pub fn connect(pipeline: u32, subject: u16, opts: &Options) -> Result<Self, ClientError> {
+        let client = Client::builder(&opts.prefix)
+            .source(SourceId::new(pipeline, subject, Foot::Unknown))
+            .ready_timeout(opts.ready_timeout)
+            .connect()?;
+        Ok(Publisher {
+            client,
+            model: opts.model,
+            result_timeout: opts.result_timeout,
+            pipeline,
+            subject,
+            waiting: HashMap::new(),
+            next_seq: HashMap::new(),
+        })
+    }
+
+    /// Number of touchdowns sent and not yet answered.
+    pub fn pending(&self) -> usize {
+        self.waiting.len()
+    }
+
+    /// Stamps `state` (source, next sequence number, capture time) and submits it as `key`;
+    /// while the in-flight limit refuses it, waits for a reply first. Returns the outcomes
+    /// that arrived meanwhile.
+    pub fn send(
+        &mut self,
+        key: usize,
+        state: TouchdownState,
+        foot: Foot,
+    ) -> Result<Vec<(usize, Outcome)>, ClientError> {
+        let mut s = state;
+        s.source = SourceId::new(self.pipeline, self.subject, foot);
+        let seq = self.next_seq.entry(s.source).or_insert(0);
+        s.sequence = *seq;
+        *seq += 1;
+        s.capture_time_ns = unix_ns();
+        let s = TouchdownStateV2::from(s).with_options(self.model);
+        let mut done = Vec::new();
+        loop {
+            match self.client.submit_raw(s) {
+                Ok(ticket) => {
+                    self.waiting.insert(ticket, key);
+                    return Ok(done);
+                }
+                Err(ClientError::InFlightLimit { .. }) => {
+                    let reply = self.client.recv_timeout(self.result_timeout)?;
+                    done.extend(self.handle(reply));
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// The outcomes that have arrived, without waiting.
+    pub fn poll(&mut self) -> Result<Vec<(usize, Outcome)>, ClientError> {
+        let mut done = Vec::new();
+        while let Some(reply) = self.client.try_recv()? {
+            done.extend(self.handle(reply));
+        }
+        Ok(done)
+    }
+
+    /// The outcomes that arrive before `due`.
+    pub fn collect_until(&mut self, due: Instant) -> Result<Vec<(usize, Outcome)>, ClientError> {
+        let mut done = Vec::new();
+        while Instant::now() < due {
+            match self.client.recv_timeout(due - Instant::now()) {
+                Ok(reply) => done.extend(self.handle(reply)),
+                Err(ClientError::Timeout { .. }) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(done)
+    }
+
+    /// The outcome a reply gives, if it answers a touchdown sent; unexpected results are
+    /// logged and ignored.
+    fn handle(&mut self, reply: Reply<ImpactResultV2>) -> Option<(usize, Outcome)> {
+        match reply {
+            Reply::Result(r) => {
+                let key = self.waiting.remove(&Ticket::of_result(&r))?;
+                Some((key, Outcome::Result(r)))
+            }
+            Reply::Lost(t) => {
+                let key = self.waiting.remove(&t)?;
+                Some((
+                    key,
+                    Outcome::Error(
+                        "result lost: the daemon answered a later touchdown first".into(),
+                    ),
+                ))
+            }
+            Reply::Late(r) | Reply::Duplicate(r) | Reply::Unknown(r) => {
+                eprintln!(
+                    "footstrike: ignoring an unexpected result for {} #{}",
+                    r.source, r.sequence
+                );
+                None
+            }
+        }
+    }
+
+    /// Waits up to the result timeout for the outcomes still outstanding; those that do not
+    /// come get an error for the timeout. Returns every outcome, keyed.
+    pub fn finish(&mut self) -> Result<Vec<(usize, Outcome)>, ClientError> {
+        let deadline = Instant::now() + self.result_timeout;
+        let mut done = Vec::new();
+        while !self.waiting.is_empty() && Instant::now() < deadline {
+            done.extend(self.collect_until(deadline)?);
+        }
+        for (_, key) in self.waiting.drain() {
+            done.push((
+                key,
+                Outcome::Error(format!(
+                    "no result within {:?} of the last touchdown",
+                    self.result_timeout
+                )),
+            ));
+        }
+        Ok(done)
+    }
+}
+
+/// One replay in progress: the publisher and what became of each item so far.
+struct Session<'a> {
+    publisher: Publisher,
+    opts: &'a Options,
+    /// Per item: its outcome once known (items without a state start with their error).
+    outcomes: Vec<Option<Outcome>>,
 }
 
 impl<'a> Session<'a> {
     /// Picks the pipeline number, connects (the readiness handshake) and records the items
     /// that have no state as errors.
     fn connect(items: &[Item], ids: Ids, opts: &'a Options) -> Result<Self, ClientError> {
-        let pipeline = if ids.pipeline != 0 {
-            ids.pipeline
-        } else {
-            (std::process::id() ^ (unix_ns() as u32)).max(1)
-        };
-        let client = Client::builder(&opts.prefix)
-            .source(SourceId::new(pipeline, ids.subject, Foot::Unknown))
-            .ready_timeout(opts.ready_timeout)
-            .connect()?;
+        let publisher = Publisher::connect(pipeline_of(ids), ids.subject, opts)?;
         let outcomes = items
             .iter()
             .map(|it| it.state.as_ref().err().map(|e| Outcome::Error(e.clone())))
             .collect();
         Ok(Session {
-            client,
+            publisher,
             opts,
-            pipeline,
-            subject: ids.subject,
             outcomes,
-            waiting: HashMap::new(),
-            next_seq: HashMap::new(),
         })
+    }
+
+    fn record(&mut self, done: Vec<(usize, Outcome)>) {
+        for (i, o) in done {
+            self.outcomes[i] = Some(o);
+        }
     }
 
     /// Sends every item that has a state, each at its recorded time scaled by `speed` (at
@@ -118,13 +259,14 @@ impl<'a> Session<'a> {
                 && let Some(t) = it.time_s
             {
                 let due = start + Duration::from_secs_f64(((t - t0) / self.opts.speed).max(0.0));
-                self.collect_until(due)?;
+                let done = self.publisher.collect_until(due)?;
+                self.record(done);
             }
-            self.send(i, state, it.foot)?;
+            let done = self.publisher.send(i, state, it.foot)?;
+            self.record(done);
             sent += 1;
-            while let Some(reply) = self.client.try_recv()? {
-                self.handle(reply);
-            }
+            let done = self.publisher.poll()?;
+            self.record(done);
             if self.opts.progress {
                 progress(sent, total);
             }
@@ -132,91 +274,13 @@ impl<'a> Session<'a> {
         Ok(())
     }
 
-    /// Handles the replies that arrive before `due`.
-    fn collect_until(&mut self, due: Instant) -> Result<(), ClientError> {
-        while Instant::now() < due {
-            match self.client.recv_timeout(due - Instant::now()) {
-                Ok(reply) => self.handle(reply),
-                Err(ClientError::Timeout { .. }) => break,
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(())
-    }
-
-    /// Stamps `state` as item `i` (source, next sequence number, capture time) and submits it;
-    /// while the in-flight limit refuses it, waits for a reply first.
-    fn send(&mut self, i: usize, state: TouchdownState, foot: Foot) -> Result<(), ClientError> {
-        let mut s = state;
-        s.source = SourceId::new(self.pipeline, self.subject, foot);
-        let seq = self.next_seq.entry(s.source).or_insert(0);
-        s.sequence = *seq;
-        *seq += 1;
-        s.capture_time_ns = unix_ns();
-        let s = TouchdownStateV2::from(s).with_options(self.opts.model);
-        loop {
-            match self.client.submit_raw(s) {
-                Ok(ticket) => {
-                    self.waiting.insert(ticket, i);
-                    return Ok(());
-                }
-                Err(ClientError::InFlightLimit { .. }) => {
-                    let reply = self.client.recv_timeout(self.opts.result_timeout)?;
-                    self.handle(reply);
-                }
-                Err(e) => return Err(e),
-            }
-        }
-    }
-
-    /// Records a reply as the outcome of the item it answers; unexpected results are logged
-    /// and ignored.
-    fn handle(&mut self, reply: Reply<ImpactResultV2>) {
-        match reply {
-            Reply::Result(r) => {
-                if let Some(i) = self.waiting.remove(&Ticket::of_result(&r)) {
-                    self.outcomes[i] = Some(Outcome::Result(r));
-                }
-            }
-            Reply::Lost(t) => {
-                if let Some(i) = self.waiting.remove(&t) {
-                    self.outcomes[i] = Some(Outcome::Error(
-                        "result lost: the daemon answered a later touchdown first".into(),
-                    ));
-                }
-            }
-            Reply::Late(r) | Reply::Duplicate(r) | Reply::Unknown(r) => {
-                eprintln!(
-                    "footstrike-replay: ignoring an unexpected result for {} #{}",
-                    r.source, r.sequence
-                );
-            }
-        }
-    }
-
-    /// Waits up to `result_timeout` for the results still outstanding, then gives every item
-    /// its outcome: unanswered ones an error for the timeout, unsent ones "not sent".
+    /// Waits for the results still outstanding, then gives every item its outcome:
+    /// unanswered ones an error for the timeout, unsent ones "not sent".
     fn finish(mut self) -> Result<Vec<Outcome>, ClientError> {
-        let deadline = Instant::now() + self.opts.result_timeout;
-        while !self.waiting.is_empty() {
-            let now = Instant::now();
-            if now >= deadline {
-                break;
-            }
-            match self.client.recv_timeout(deadline - now) {
-                Ok(reply) => self.handle(reply),
-                Err(ClientError::Timeout { .. }) => break,
-                Err(e) => return Err(e),
-            }
-        }
+        let done = self.publisher.finish()?;
+        self.record(done);
         if self.opts.progress {
             eprintln!();
-        }
-        for (_, i) in self.waiting.drain() {
-            self.outcomes[i] = Some(Outcome::Error(format!(
-                "no result within {:?} of the last touchdown",
-                self.opts.result_timeout
-            )));
         }
         Ok(self
             .outcomes

@@ -101,51 +101,59 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     (mean, sd)
 }
 
-/// The table: a header, one row per touchdown, and the per-foot summary.
+/// The table's header line.
+pub const TABLE_HEADER: &str = "  time_s  foot    s     s_pat  pattern  shank_deg  overstride  T_c/T    m_e_kg   mu_c   | \
+         tc_ms  ip_bw  valr   vilr   ap_bw  meAL_kg  meCS_kg\n";
+
+/// The table: a header, one row per touchdown ([`table_row`]), and the per-foot summary.
 pub fn table(items: &[Item], outcomes: &[Outcome]) -> String {
-    let mut s = String::new();
-    s.push_str(
-        "  time_s  foot    s     s_pat  pattern  shank_deg  overstride  T_c/T    m_e_kg   mu_c   | \
-         tc_ms  ip_bw  valr   vilr   ap_bw  meAL_kg  meCS_kg\n",
-    );
+    let mut s = String::from(TABLE_HEADER);
     for (it, o) in items.iter().zip(outcomes) {
-        let time = it
-            .time_s
-            .map_or("       -".to_string(), |t| format!("{t:8.3}"));
-        let foot = foot_name(it.foot);
-        match (&it.state, o) {
-            (Ok(st), Outcome::Result(r)) if r.is_ok() => {
-                let beta = st.q[3].to_degrees();
-                let s_pat = it.strike.map_or(st.strike_index, |k| k.pattern_index);
-                s.push_str(&format!(
-                    "{time}  {foot:<6} {:5.2}  {:5.2}   {}     {:7.1}    {:<10}  {:6.3}  {:7.2}  {:6.3}\n",
-                    st.strike_index,
-                    s_pat,
-                    it.pattern().map_or("-  ", |p| p.abbreviation()),
-                    beta,
-                    if overstride(st.q[3]) { "yes" } else { "no" },
-                    r.cmske_ratio,
-                    r.effective_mass,
-                    r.critical_friction,
-                ));
-                s.pop();
-                s.push_str(&measured_cells(it.measured.as_ref()));
-                s.push('\n');
-            }
-            (_, Outcome::Result(r)) => {
-                s.push_str(&format!(
-                    "{time}  {foot:<6} rejected: {}\n",
-                    error_message(r)
-                ));
-            }
-            (_, Outcome::Error(e)) => s.push_str(&format!("{time}  {foot:<6} error: {e}\n")),
-        }
-        if !it.filled.is_empty() {
-            let list: Vec<String> = it.filled.iter().map(|f| f.to_string()).collect();
-            s.push_str(&format!("                 filled: {}\n", list.join(", ")));
-        }
+        s.push_str(&table_row(it, o));
     }
     s.push_str(&summary(items, outcomes));
+    s
+}
+
+/// The table's row of one touchdown (with a `filled:` line under it when markers were filled
+/// in the frames it uses), newline-terminated.
+pub fn table_row(it: &Item, o: &Outcome) -> String {
+    let mut s = String::new();
+    let time = it
+        .time_s
+        .map_or("       -".to_string(), |t| format!("{t:8.3}"));
+    let foot = foot_name(it.foot);
+    match (&it.state, o) {
+        (Ok(st), Outcome::Result(r)) if r.is_ok() => {
+            let beta = st.q[3].to_degrees();
+            let s_pat = it.strike.map_or(st.strike_index, |k| k.pattern_index);
+            s.push_str(&format!(
+                "{time}  {foot:<6} {:5.2}  {:5.2}   {}     {:7.1}    {:<10}  {:6.3}  {:7.2}  {:6.3}\n",
+                st.strike_index,
+                s_pat,
+                it.pattern().map_or("-  ", |p| p.abbreviation()),
+                beta,
+                if overstride(st.q[3]) { "yes" } else { "no" },
+                r.cmske_ratio,
+                r.effective_mass,
+                r.critical_friction,
+            ));
+            s.pop();
+            s.push_str(&measured_cells(it.measured.as_ref()));
+            s.push('\n');
+        }
+        (_, Outcome::Result(r)) => {
+            s.push_str(&format!(
+                "{time}  {foot:<6} rejected: {}\n",
+                error_message(r)
+            ));
+        }
+        (_, Outcome::Error(e)) => s.push_str(&format!("{time}  {foot:<6} error: {e}\n")),
+    }
+    if !it.filled.is_empty() {
+        let list: Vec<String> = it.filled.iter().map(|f| f.to_string()).collect();
+        s.push_str(&format!("                 filled: {}\n", list.join(", ")));
+    }
     s
 }
 

@@ -188,6 +188,53 @@ fn read_markers(m: &LoadedManifest, f: &MarkerFile) -> Result<MarkerTrajectories
     })
 }
 
+/// What a trial needs beside its own recording, read once: the static (standing) trial, or
+/// why it cannot be read, and the `[fukuchi]` subject's row of the subject table.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The static trial's markers.
+    pub static_trial: Option<MarkerTrajectories>,
+    /// Why the static trial named by the manifest cannot be read.
+    pub static_problem: Option<String>,
+    /// The `[fukuchi]` subject's row, or why it cannot be read.
+    pub subject_info: Option<Result<SubjectInfo, String>>,
+}
+
+impl Calibration {
+    /// Reads the static trial and the subject table the manifest names (none: empty). A file
+    /// that cannot be read is recorded as a problem, not an error: the touchdowns that need it
+    /// say so.
+    pub fn load(manifest: &LoadedManifest) -> Calibration {
+        let m = &manifest.manifest;
+        let (static_trial, static_problem) = match &m.static_trial {
+            Some(f) => match read_markers(manifest, f) {
+                Ok(t) => (Some(t), None),
+                Err(e) => (
+                    None,
+                    Some(format!(
+                        "static trial {}: {e}; the cluster-carried landmarks and the standing \
+                         foot angle need it",
+                        manifest.resolve(&f.file).display()
+                    )),
+                ),
+            },
+            None => (None, None),
+        };
+        let subject_info = m.fukuchi.as_ref().map(|f| {
+            let path = manifest.resolve(&f.info);
+            let n = f.number().ok_or_else(|| {
+                format!("fukuchi.subject = {:?} is not a subject number", f.subject)
+            })?;
+            lookup(&path, n).map_err(|e| format!("{}: {e}", manifest.path.display()))
+        });
+        Calibration {
+            static_trial,
+            static_problem,
+            subject_info,
+        }
+    }
+}
+
 impl Trial {
     /// Loads the manifest at `path` and every file it names.
     pub fn load(path: &Path) -> Result<Trial, TrialError> {
@@ -195,32 +242,70 @@ impl Trial {
         Self::from_manifest(manifest)
     }
 
+    /// The trial's recording as its files hold it: the markers (gaps not filled) and the
+    /// plates of `[forces]` in the lab, on the marker clock.
+    pub fn read_recording(
+        manifest: &LoadedManifest,
+    ) -> Result<(MarkerTrajectories, Vec<PlateData>), TrialError> {
+        let markers = read_markers(manifest, &manifest.manifest.markers)?;
+        let plates = match &manifest.manifest.forces {
+            None => Vec::new(),
+            Some(f) => load_plates(manifest, f, manifest.manifest.detection.off_n)?,
+        };
+        Ok((markers, plates))
+    }
+
     /// Loads the files of a parsed manifest.
     pub fn from_manifest(manifest: LoadedManifest) -> Result<Trial, TrialError> {
+        let (markers, plates) = Self::read_recording(&manifest)?;
+        let calibration = Calibration::load(&manifest);
+        let mut trial = Self::from_parts(manifest, markers, plates, &calibration)?;
+        let m = &trial.manifest.manifest;
+        if let Some(f) = &m.forces {
+            for (i, p) in trial.plates.iter().enumerate() {
+                let peak = p
+                    .force
+                    .iter()
+                    .map(|v| Vector3::from(*v).dot(&trial.plane.up))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if peak.is_nan() || peak < m.detection.on_n {
+                    trial.problems.push(format!(
+                        "forces {}: plate {} ({:?} foot) never loads: its vertical force stays \
+                         below detection.on_n = {} N (largest {peak:.1} N); no touchdowns come from it",
+                        trial.manifest.resolve(&f.file).display(),
+                        i + 1,
+                        p.foot,
+                        m.detection.on_n
+                    ));
+                }
+            }
+        }
+        if let Some(Err(e)) = &trial.subject_info {
+            trial.problems.push(e.clone());
+        }
+        Ok(trial)
+    }
+
+    /// A trial from data already in memory: its markers (a whole recording, or the frames of
+    /// a capture received so far) and plates (in the manifest's `[forces]` order), with the
+    /// manifest's calibration. The markers' gaps are filled from these frames only
+    /// ([`crate::gaps`]) and the landmarks tracked over them.
+    pub fn from_parts(
+        manifest: LoadedManifest,
+        markers: MarkerTrajectories,
+        plates: Vec<PlateData>,
+        calibration: &Calibration,
+    ) -> Result<Trial, TrialError> {
         let mismatch = |message: String| TrialError::Mismatch {
             manifest: manifest.path.clone(),
             message,
         };
         let m = &manifest.manifest;
-        let markers = read_markers(&manifest, &m.markers)?;
         // A static trial that cannot be read leaves the landmarks that need it without a
         // track (their touchdowns say why); the rest of the trial is still evaluated.
-        let mut problems = Vec::new();
-        let (static_trial, static_problem) = match &m.static_trial {
-            Some(f) => match read_markers(&manifest, f) {
-                Ok(t) => (Some(t), None),
-                Err(e) => {
-                    let p = format!(
-                        "static trial {}: {e}; the cluster-carried landmarks and the standing \
-                         foot angle need it",
-                        manifest.resolve(&f.file).display()
-                    );
-                    problems.push(p.clone());
-                    (None, Some(p))
-                }
-            },
-            None => (None, None),
-        };
+        let mut problems: Vec<String> = calibration.static_problem.iter().cloned().collect();
+        let static_trial = calibration.static_trial.as_ref();
+        let static_problem = &calibration.static_problem;
         let mut markers = markers;
         let mut clusters = m.gaps.clusters.clone();
         for side in [&m.landmarks.left, &m.landmarks.right]
@@ -238,7 +323,7 @@ impl Trial {
         let max_gap = (m.gaps.max_interpolation_s * markers.rate_hz).round() as usize;
         let fill_log = fill(
             &mut markers,
-            static_trial.as_ref(),
+            static_trial,
             &clusters,
             max_gap,
             m.gaps.reference,
@@ -266,13 +351,7 @@ impl Trial {
             forward: Vector3::from(m.axes.forward.vector()),
             up: Vector3::from(m.axes.up.vector()),
         };
-        let subject_info = m.fukuchi.as_ref().map(|f| {
-            let path = manifest.resolve(&f.info);
-            let n = f.number().ok_or_else(|| {
-                format!("fukuchi.subject = {:?} is not a subject number", f.subject)
-            })?;
-            lookup(&path, n).map_err(|e| format!("{}: {e}", manifest.path.display()))
-        });
+        let subject_info = calibration.subject_info.clone();
         let shoe_length = subject_info
             .as_ref()
             .and_then(|r| r.as_ref().ok())
@@ -296,7 +375,7 @@ impl Trial {
                     _ => track(
                         l,
                         &markers,
-                        static_trial.as_ref(),
+                        static_trial,
                         right,
                         &format!("landmarks.{name}.{n}"),
                     )
@@ -308,7 +387,7 @@ impl Trial {
             let ankle = t(&side.ankle, "ankle")?;
             let knee = t(&side.knee, "knee")?;
             let hip = t(&side.hip, "hip")?;
-            let foot_angle_offset = match (&static_trial, m.state.foot_angle_offset_deg) {
+            let foot_angle_offset = match (static_trial, m.state.foot_angle_offset_deg) {
                 (_, Some(deg)) => deg.to_radians(),
                 (Some(st), None) => standing_foot_angle(side, st, &plane).map_err(|e| {
                     mismatch(format!(
@@ -342,32 +421,6 @@ impl Trial {
                 foot_angle_offset,
                 unavailable,
             });
-        }
-        let plates = match &m.forces {
-            None => Vec::new(),
-            Some(f) => load_plates(&manifest, f, m.detection.off_n)?,
-        };
-        if let Some(f) = &m.forces {
-            for (i, p) in plates.iter().enumerate() {
-                let peak = p
-                    .force
-                    .iter()
-                    .map(|v| Vector3::from(*v).dot(&plane.up))
-                    .fold(f64::NEG_INFINITY, f64::max);
-                if peak.is_nan() || peak < m.detection.on_n {
-                    problems.push(format!(
-                        "forces {}: plate {} ({:?} foot) never loads: its vertical force stays \
-                         below detection.on_n = {} N (largest {peak:.1} N); no touchdowns come from it",
-                        manifest.resolve(&f.file).display(),
-                        i + 1,
-                        p.foot,
-                        m.detection.on_n
-                    ));
-                }
-            }
-        }
-        if let Some(Err(e)) = &subject_info {
-            problems.push(e.clone());
         }
         Ok(Trial {
             manifest,

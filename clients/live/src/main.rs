@@ -1,0 +1,128 @@
+//! `footstrike-live`: a Qualisys (QTM) real-time stream in, each touchdown published to the
+//! running footstrike daemon as it happens, each result printed as it comes.
+//!
+//! ```text
+//! footstrike-live TRIAL.toml --qtm HOST:PORT [--prefix P] [--json]
+//! ```
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use footstrike_live::qtm::command::Version;
+use footstrike_live::session::{LiveOptions, run};
+use footstrike_msgs::ModelOptions;
+use footstrike_msgs::service::DEFAULT_PREFIX;
+use footstrike_replay::replay::Options;
+
+/// Streams 3D markers and force plates from QTM's real-time server, finds each touchdown as it
+/// happens (force plates, or the kinematic fallback), builds its state from the data that has
+/// arrived, publishes it to the footstrike daemon and prints each result as it comes, in the
+/// replay's table or JSON lines.
+#[derive(Parser)]
+#[command(name = "footstrike-live", version, about, long_about = None)]
+struct Cli {
+    /// Trial manifest (TOML): the landmarks' markers, the plates, subject, settings (the
+    /// recording's file names are not used; the static trial is).
+    trial: PathBuf,
+    /// QTM's real-time server, HOST:PORT (QTM's little-endian port is 22223).
+    #[arg(long)]
+    qtm: String,
+    /// Service prefix of the daemon, as given to `footstrike serve --prefix`.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    prefix: String,
+    /// One JSON line per touchdown instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// QTM RT protocol version to ask for.
+    #[arg(long, default_value = "1.24")]
+    qtm_version: String,
+    /// Seconds to keep trying to (re)connect to QTM.
+    #[arg(long, default_value_t = 10.0)]
+    reconnect: f64,
+    /// Seconds without a packet after which the connection counts as broken (0: wait for ever).
+    #[arg(long, default_value_t = 0.0)]
+    stall: f64,
+    /// Seconds of capture before a touchdown that its state is built over.
+    #[arg(long, default_value_t = 10.0)]
+    history: f64,
+    /// Seconds to wait for the daemon's readiness answer.
+    #[arg(long, default_value_t = 5.0)]
+    ready_timeout: f64,
+    /// Seconds to wait for the last results.
+    #[arg(long, default_value_t = 5.0)]
+    result_timeout: f64,
+}
+
+fn seconds(name: &str, v: f64) -> Result<Duration, String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(Duration::from_secs_f64(v))
+    } else {
+        Err(format!(
+            "--{name} must be a positive number of seconds, found {v}"
+        ))
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let opts = (|| -> Result<LiveOptions, String> {
+        Ok(LiveOptions {
+            qtm: cli.qtm.clone(),
+            version: Version::parse(&cli.qtm_version)
+                .ok_or_else(|| format!("--qtm-version {:?} is not MAJOR.MINOR", cli.qtm_version))?,
+            connect_timeout: Duration::from_secs(5),
+            reconnect: seconds("reconnect", cli.reconnect)?,
+            stall: (cli.stall != 0.0)
+                .then(|| seconds("stall", cli.stall))
+                .transpose()?,
+            history_s: seconds("history", cli.history)?.as_secs_f64(),
+            json: cli.json,
+            daemon: Options {
+                prefix: cli.prefix.clone(),
+                speed: 0.0,
+                ready_timeout: seconds("ready-timeout", cli.ready_timeout)?,
+                result_timeout: seconds("result-timeout", cli.result_timeout)?,
+                progress: false,
+                model: ModelOptions::PAPER,
+            },
+        })
+    })();
+    let opts = match opts {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("footstrike-live: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut out = std::io::stdout().lock();
+    match run(&cli.trial, &opts, &mut out) {
+        Ok(r) => {
+            eprintln!(
+                "footstrike-live: {} touchdowns, {} capture(s), {} reconnect(s), {} frames missing, {} malformed packets skipped",
+                r.items.len(),
+                r.captures,
+                r.reconnects,
+                r.missing_frames,
+                r.skipped_packets
+            );
+            if let Some(e) = &r.gave_up {
+                eprintln!("footstrike-live: {e}");
+            }
+            let failed = r
+                .outcomes
+                .iter()
+                .any(|o| !matches!(o, footstrike_replay::replay::Outcome::Result(r) if r.is_ok()));
+            if failed || r.gave_up.is_some() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => {
+            eprintln!("footstrike-live: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! One live run: QTM's stream in, each touchdown published to the daemon as it is found, each
+//! result printed as it comes (the replay's table rows or JSON lines).
+//!
+//! The connection to QTM is read on a thread of its own; the main loop takes its frames and
+//! the daemon's answers in turn. A connection that breaks (closed, a malformed header, a read
+//! error, no packet within the stall timeout) is reconnected for up to `reconnect` before the
+//! run gives up; the capture goes on where it was when QTM's frame numbers continue (frames
+//! missed meanwhile count as missing) and starts again when they restart. A malformed data
+//! packet is skipped with a warning. A protocol version QTM refuses, parameters that cannot
+//! be read or that lack the manifest's markers end the run with an error. The run ends when
+//! QTM says the capture (or real time from a file) stopped. Every touchdown found ends with a
+//! result or an error line; none is dropped.
+
+use std::io::{self, Write};
+use std::path::Path;
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::time::{Duration, Instant};
+
+use footstrike_client::ClientError;
+use footstrike_replay::manifest::{DetectionMethod, LoadedManifest, ManifestError};
+use footstrike_replay::plan::Item;
+use footstrike_replay::replay::{Options, Outcome, Publisher, pipeline_of};
+use footstrike_replay::report::{TABLE_HEADER, json_line, summary, table_row};
+use footstrike_replay::trial::Calibration;
+
+use crate::capture::CaptureError;
+use crate::online::Online;
+use crate::qtm::client::{Message, QtmClient, QtmError};
+use crate::qtm::command::{Component, Version};
+use crate::qtm::packet::event;
+
+/// How to run.
+#[derive(Debug, Clone)]
+pub struct LiveOptions {
+    /// QTM's `host:port`.
+    pub qtm: String,
+    /// The protocol version to ask for.
+    pub version: Version,
+    /// Bound on connecting and on each answer while negotiating.
+    pub connect_timeout: Duration,
+    /// How long to keep trying to (re)connect.
+    pub reconnect: Duration,
+    /// A connection with no packet for this long is taken as broken (`None`: wait for ever).
+    pub stall: Option<Duration>,
+    /// Seconds of capture before a touchdown its state is built over.
+    pub history_s: f64,
+    /// JSON lines instead of the table.
+    pub json: bool,
+    /// The daemon: prefix, readiness and result timeouts, model options.
+    pub daemon: Options,
+}
+
+/// Why a live run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    /// The manifest.
+    #[error("{0}")]
+    Manifest(#[from] ManifestError),
+    /// The daemon.
+    #[error("the daemon: {0}")]
+    Daemon(#[from] ClientError),
+    /// QTM, in a way that reconnecting does not mend.
+    #[error("QTM at {addr}: {source}")]
+    Qtm {
+        /// The address.
+        addr: String,
+        /// What happened.
+        source: QtmError,
+    },
+    /// QTM's parameters do not fit the manifest.
+    #[error("QTM's capture does not fit the manifest: {0}")]
+    Capture(#[from] CaptureError),
+    /// QTM went away and did not come back.
+    #[error("QTM at {addr} did not come back within {secs} s: {last}")]
+    Gone {
+        /// The address.
+        addr: String,
+        /// The reconnect time.
+        secs: f64,
+        /// The last error.
+        last: String,
+    },
+    /// Writing the output.
+    #[error("writing the output: {0}")]
+    Output(#[from] io::Error),
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default)]
+pub struct LiveRun {
+    /// Every touchdown found, in the order found.
+    pub items: Vec<Item>,
+    /// Its outcome.
+    pub outcomes: Vec<Outcome>,
+    /// Connections after the first.
+    pub reconnects: usize,
+    /// Captures (a restart of frame numbers begins a new one).
+    pub captures: usize,
+    /// Frames and force samples missing from the stream.
+    pub missing_frames: usize,
+    /// Malformed data packets skipped.
+    pub skipped_packets: usize,
+    /// Whether QTM said the capture stopped.
+    pub stopped: bool,
+    /// Why the run gave up on QTM (it went away and did not come back within `reconnect`).
+    pub gave_up: Option<String>,
+}
+
+fn fatal(e: &QtmError) -> bool {
+    matches!(
+        e,
+        QtmError::Version { .. } | QtmError::Params(_) | QtmError::Refused { .. }
+    )
+}
+
+fn reader(mut client: QtmClient) -> Receiver<Result<Message, QtmError>> {
+    let (tx, rx) = channel();
+    std::thread::spawn(move || {
+        loop {
+            let m = client.next();
+            let stop = matches!(&m, Err(e) if !e.connection_usable());
+            if tx.send(m).is_err() || stop {
+                return;
+            }
+        }
+    });
+    rx
+}
+
+struct Output<'a> {
+    out: &'a mut dyn Write,
+    json: bool,
+    items: Vec<Item>,
+    outcomes: Vec<Option<Outcome>>,
+}
+
+impl Output<'_> {
+    fn print(&mut self, key: usize) -> io::Result<()> {
+        let (it, o) = (
+            &self.items[key],
+            self.outcomes[key].as_ref().expect("known"),
+        );
+        if self.json {
+            writeln!(self.out, "{}", json_line(it, o))?;
+        } else {
+            write!(self.out, "{}", table_row(it, o))?;
+        }
+        self.out.flush()
+    }
+
+    fn record(&mut self, done: Vec<(usize, Outcome)>) -> io::Result<()> {
+        for (k, o) in done {
+            self.outcomes[k] = Some(o);
+            self.print(k)?;
+        }
+        Ok(())
+    }
+
+    fn found(&mut self, publisher: &mut Publisher, new: Vec<Item>) -> Result<(), LiveError> {
+        for it in new {
+            let key = self.items.len();
+            let state = it.state.clone();
+            let foot = it.foot;
+            self.items.push(it);
+            self.outcomes.push(None);
+            match state {
+                Ok(s) => {
+                    let done = publisher.send(key, s, foot)?;
+                    self.record(done)?;
+                }
+                Err(e) => self.record(vec![(key, Outcome::Error(e))])?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the live client for the trial manifest at `manifest`, writing rows or lines to `out`
+/// and warnings to stderr.
+pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<LiveRun, LiveError> {
+    let manifest = LoadedManifest::load(manifest)?;
+    let calibration = Calibration::load(&manifest);
+    if let Some(p) = &calibration.static_problem {
+        eprintln!("footstrike-live: {p}");
+    }
+    let m = &manifest.manifest;
+    let components: Vec<Component> = match m.detection_method() {
+        DetectionMethod::Force => vec![Component::ThreeD, Component::Force],
+        DetectionMethod::Kinematic => vec![Component::ThreeD],
+    };
+    let mut daemon = opts.daemon.clone();
+    daemon.model = m.model.over(daemon.model);
+    let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
+    let mut o = Output {
+        out,
+        json: opts.json,
+        items: Vec::new(),
+        outcomes: Vec::new(),
+    };
+    if !opts.json {
+        write!(
+            o.out,
+            "{}: live from QTM at {}\n{TABLE_HEADER}",
+            m.name, opts.qtm
+        )?;
+    }
+    let mut run = LiveRun::default();
+    let mut online: Option<Online> = None;
+    let mut give_up = Instant::now() + opts.reconnect;
+    let mut last_error = String::new();
+    let mut connections = 0usize;
+    'connect: loop {
+        let attempt = QtmClient::connect(&opts.qtm, opts.version, opts.connect_timeout)
+            .and_then(|mut c| c.parameters().map(|p| (c, p)));
+        let (mut client, params) = match attempt {
+            Ok(x) => x,
+            Err(e) if fatal(&e) => {
+                return Err(LiveError::Qtm {
+                    addr: opts.qtm.clone(),
+                    source: e,
+                });
+            }
+            Err(e) => {
+                last_error = e.to_string();
+                if Instant::now() >= give_up {
+                    break 'connect;
+                }
+                std::thread::sleep(Duration::from_millis(100));
+                continue;
+            }
+        };
+        connections += 1;
+        if online.as_ref().is_none_or(|on| *on.params() != params) {
+            if let Some(mut old) = online.take() {
+                let new = old.finish();
+                o.found(&mut publisher, new)?;
+            }
+            online = Some(Online::new(
+                manifest.clone(),
+                calibration.clone(),
+                params,
+                opts.history_s,
+            )?);
+        }
+        let on = online.as_mut().expect("a capture");
+        if let Err(e) = client.stream(&components, opts.stall) {
+            last_error = e.to_string();
+            continue;
+        }
+        let rx = reader(client);
+        loop {
+            match rx.recv_timeout(Duration::from_millis(20)) {
+                Ok(Ok(Message::Frame(f))) => match on.push(&f) {
+                    Ok(new) => o.found(&mut publisher, new)?,
+                    Err(e) => {
+                        eprintln!("footstrike-live: frame {} skipped: {e}", f.frame);
+                        run.skipped_packets += 1;
+                    }
+                },
+                Ok(Ok(Message::Event(
+                    event::CAPTURE_STOPPED | event::RT_FROM_FILE_STOPPED | event::QTM_SHUTTING_DOWN,
+                ))) => {
+                    let new = on.finish();
+                    o.found(&mut publisher, new)?;
+                    run.stopped = true;
+                    break 'connect;
+                }
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) if e.connection_usable() => {
+                    eprintln!("footstrike-live: {e}; skipped");
+                    run.skipped_packets += 1;
+                }
+                Ok(Err(e)) => {
+                    eprintln!("footstrike-live: connection to QTM lost: {e}; reconnecting");
+                    last_error = e.to_string();
+                    give_up = Instant::now() + opts.reconnect;
+                    continue 'connect;
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    last_error = "the connection closed".into();
+                    give_up = Instant::now() + opts.reconnect;
+                    continue 'connect;
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            let done = publisher.poll()?;
+            o.record(done)?;
+        }
+    }
+    // Given up on QTM: what was found is still built and answered.
+    if !run.stopped
+        && let Some(on) = online.as_mut()
+    {
+        let new = on.finish();
+        o.found(&mut publisher, new)?;
+    }
+    let done = publisher.finish()?;
+    o.record(done)?;
+    if let Some(on) = &online {
+        run.captures = on.captures;
+        run.missing_frames = on.capture().missing_frames;
+    }
+    run.reconnects = connections.saturating_sub(1);
+    run.items = o.items;
+    run.outcomes = o
+        .outcomes
+        .into_iter()
+        .map(|x| x.unwrap_or_else(|| Outcome::Error("no outcome".into())))
+        .collect();
+    if !opts.json {
+        write!(o.out, "{}", summary(&run.items, &run.outcomes))?;
+    }
+    if !run.stopped {
+        run.gave_up = Some(
+            LiveError::Gone {
+                addr: opts.qtm.clone(),
+                secs: opts.reconnect.as_secs_f64(),
+                last: last_error,
+            }
+            .to_string(),
+        );
+    }
+    Ok(run)
+}
