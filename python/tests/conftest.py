@@ -1,6 +1,8 @@
-"""Fixtures: the workspace's binaries (`footstrike`, `footstrike-replay`) and a real daemon.
+"""Fixtures: the workspace's binaries (`footstrike`, `footstrike-replay`,
+`footstrike-qtm-server`) and a real daemon.
 
-The binaries are taken from ``FOOTSTRIKE_BIN`` / ``FOOTSTRIKE_REPLAY_BIN`` when set, else from
+The binaries are taken from ``FOOTSTRIKE_BIN`` / ``FOOTSTRIKE_REPLAY_BIN`` /
+``FOOTSTRIKE_QTM_SERVER_BIN`` when set, else from
 ``target/release`` of the workspace (what CI has after ``cargo test --workspace --release``),
 else built there with ``cargo build --release``.
 """
@@ -50,6 +52,11 @@ def footstrike_bin() -> Path:
 @pytest.fixture(scope="session")
 def replay_bin() -> Path:
     return _binary("FOOTSTRIKE_REPLAY_BIN", "footstrike-replay", "footstrike-replay")
+
+
+@pytest.fixture(scope="session")
+def qtm_server_bin() -> Path:
+    return _binary("FOOTSTRIKE_QTM_SERVER_BIN", "footstrike-qtm-server", "footstrike-live")
 
 
 def unique_prefix(tag: str) -> str:
