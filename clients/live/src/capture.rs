@@ -5,7 +5,9 @@
 //! - A frame's time is its timestamp (microseconds) in seconds. Frames missing from the
 //!   stream (a frame number skipped) are appended as frames with every marker missing, at
 //!   the capture rate after the last one, so that the frames stay evenly spaced.
-//! - A force sample's time is its running number over the plate's rate. Samples missing
+//! - A force sample's time is its running number over the plate's rate, on the same
+//!   microsecond clock as the frames (rounded to the microsecond: a sample at the instant of a
+//!   frame has the frame's time, as in the recording the stream was made of). Samples missing
 //!   (a running number skipped) are appended as NaN: a lost sample ends a contact (as a gap
 //!   in a recorded plate does).
 //! - The centre of pressure of a sample is missing where the wire carries NaN or the force
@@ -54,6 +56,12 @@ pub enum CaptureError {
         /// Labels.
         want: usize,
     },
+}
+
+/// `t` seconds on QTM's microsecond clock: rounded to the microsecond, computed as a frame's
+/// timestamp is, so that equal instants compare equal.
+fn on_clock(t: f64) -> f64 {
+    (t * 1e6).round() * 1e-6
 }
 
 /// The capture so far.
@@ -162,25 +170,29 @@ impl Capture {
         self.last_frame.is_none_or(|l| frame.frame > l)
     }
 
-    /// Appends a frame that [`Capture::continues`] the capture (the frames missing before it
-    /// as empty ones).
-    pub fn push(&mut self, frame: &DataFrame) -> Result<(), CaptureError> {
+    /// Whether `frame` fits the capture's parameters (one position per label).
+    pub fn check(&self, frame: &DataFrame) -> Result<(), CaptureError> {
         let n_labels = self.markers.names.len();
-        if let Some(m) = &frame.markers
-            && m.len() != n_labels
-        {
-            return Err(CaptureError::MarkerCount {
+        match &frame.markers {
+            Some(m) if m.len() != n_labels => Err(CaptureError::MarkerCount {
                 frame: frame.frame,
                 got: m.len(),
                 want: n_labels,
-            });
+            }),
+            _ => Ok(()),
         }
+    }
+
+    /// Appends a frame that [`Capture::continues`] the capture (the frames missing before it
+    /// as empty ones).
+    pub fn push(&mut self, frame: &DataFrame) -> Result<(), CaptureError> {
+        self.check(frame)?;
         if let Some(last) = self.last_frame {
             let t_last = *self.markers.times.last().expect("a frame was appended");
             for k in 1..frame.frame.saturating_sub(last) {
                 self.markers
                     .times
-                    .push(t_last + f64::from(k) / self.markers.rate_hz);
+                    .push(on_clock(t_last + f64::from(k) / self.markers.rate_hz));
                 for p in &mut self.markers.positions {
                     p.push(MISSING);
                 }
@@ -215,7 +227,7 @@ impl Capture {
             let next = self.next_sample[k].get_or_insert(number);
             // Lost samples as NaN, samples sent twice once.
             while *next < number {
-                plate.times.push(*next as f64 / plate.rate_hz);
+                plate.times.push(on_clock(*next as f64 / plate.rate_hz));
                 plate.force.push([f64::NAN; 3]);
                 plate.cop.push(MISSING);
                 self.missing_samples += 1;
@@ -226,7 +238,7 @@ impl Capture {
                     let f = [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
                     let up = Vector3::from(f).dot(&self.up);
                     let c = [v[6], v[7], v[8]];
-                    plate.times.push(number as f64 / plate.rate_hz);
+                    plate.times.push(on_clock(number as f64 / plate.rate_hz));
                     plate.force.push(f);
                     plate.cop.push(
                         if c.iter().all(|x| x.is_finite()) && up >= self.off_n.max(1e-9) {

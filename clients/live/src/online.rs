@@ -33,6 +33,7 @@ use footstrike_replay::manifest::{DetectionMethod, LoadedManifest};
 use footstrike_replay::plan::{Item, item_of};
 use footstrike_replay::trial::{Calibration, Trial};
 use nalgebra::Vector3;
+use std::ops::Range;
 
 use crate::capture::{Capture, CaptureError};
 use crate::qtm::data::DataFrame;
@@ -67,6 +68,7 @@ pub struct Online {
     method: DetectionMethod,
     checked_s: f64,
     emitted_s: f64,
+    windows: Vec<Range<usize>>,
     /// Captures started (a restart of frame numbers begins a new one).
     pub captures: usize,
 }
@@ -97,6 +99,7 @@ impl Online {
             method,
             checked_s: f64::NEG_INFINITY,
             emitted_s: f64::NEG_INFINITY,
+            windows: Vec::new(),
             captures: 1,
         })
     }
@@ -104,6 +107,13 @@ impl Online {
     /// The capture so far.
     pub fn capture(&self) -> &Capture {
         &self.capture
+    }
+
+    /// Per touchdown returned since the last call, in the same order: the capture's marker
+    /// frames its state was built from (empty where no window could be made). The indices
+    /// are those of the capture the touchdown belongs to.
+    pub fn take_windows(&mut self) -> Vec<Range<usize>> {
+        std::mem::take(&mut self.windows)
     }
 
     /// The parameters the capture was started with.
@@ -115,6 +125,8 @@ impl Online {
     /// continue the capture starts a new one: the touchdowns of the old one still waiting are
     /// built from what arrived first ([`Online::finish`]).
     pub fn push(&mut self, frame: &DataFrame) -> Result<Vec<Item>, CaptureError> {
+        // A frame that does not fit is refused before it can end the capture.
+        self.capture.check(frame)?;
         let mut out = Vec::new();
         if !self.capture.continues(frame) {
             out.extend(self.finish());
@@ -230,6 +242,7 @@ impl Online {
         }
         let mut item = item_of(trial, self.next_id, td, None);
         self.next_id += 1;
+        self.windows.push(first..first + trial.markers.times.len());
         for f in &mut item.filled {
             f.first_frame += first;
             f.last_frame += first;
@@ -240,6 +253,7 @@ impl Online {
     fn failed(&mut self, time_s: f64, foot: Foot, message: String) -> Item {
         let id = self.next_id;
         self.next_id += 1;
+        self.windows.push(0..0);
         Item {
             id,
             time_s: Some(time_s),

@@ -12,6 +12,7 @@
 //! result or an error line; none is dropped.
 
 use std::io::{self, Write};
+use std::ops::Range;
 use std::path::Path;
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
@@ -92,6 +93,8 @@ pub struct LiveRun {
     pub items: Vec<Item>,
     /// Its outcome.
     pub outcomes: Vec<Outcome>,
+    /// The marker frames of its capture that its state was built from (empty where none).
+    pub windows: Vec<Range<usize>>,
     /// Connections after the first.
     pub reconnects: usize,
     /// Captures (a restart of frame numbers begins a new one).
@@ -117,7 +120,7 @@ fn reader(mut client: QtmClient) -> Receiver<Result<Message, QtmError>> {
     let (tx, rx) = channel();
     std::thread::spawn(move || {
         loop {
-            let m = client.next();
+            let m = client.next_message();
             let stop = matches!(&m, Err(e) if !e.connection_usable());
             if tx.send(m).is_err() || stop {
                 return;
@@ -132,6 +135,7 @@ struct Output<'a> {
     json: bool,
     items: Vec<Item>,
     outcomes: Vec<Option<Outcome>>,
+    windows: Vec<Range<usize>>,
 }
 
 impl Output<'_> {
@@ -156,7 +160,14 @@ impl Output<'_> {
         Ok(())
     }
 
-    fn found(&mut self, publisher: &mut Publisher, new: Vec<Item>) -> Result<(), LiveError> {
+    fn found(
+        &mut self,
+        publisher: &mut Publisher,
+        new: Vec<Item>,
+        windows: Vec<Range<usize>>,
+    ) -> Result<(), LiveError> {
+        debug_assert_eq!(new.len(), windows.len());
+        self.windows.extend(windows);
         for it in new {
             let key = self.items.len();
             let state = it.state.clone();
@@ -196,6 +207,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
         json: opts.json,
         items: Vec::new(),
         outcomes: Vec::new(),
+        windows: Vec::new(),
     };
     if !opts.json {
         write!(
@@ -233,7 +245,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
         if online.as_ref().is_none_or(|on| *on.params() != params) {
             if let Some(mut old) = online.take() {
                 let new = old.finish();
-                o.found(&mut publisher, new)?;
+                o.found(&mut publisher, new, old.take_windows())?;
             }
             online = Some(Online::new(
                 manifest.clone(),
@@ -251,7 +263,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
         loop {
             match rx.recv_timeout(Duration::from_millis(20)) {
                 Ok(Ok(Message::Frame(f))) => match on.push(&f) {
-                    Ok(new) => o.found(&mut publisher, new)?,
+                    Ok(new) => o.found(&mut publisher, new, on.take_windows())?,
                     Err(e) => {
                         eprintln!("footstrike-live: frame {} skipped: {e}", f.frame);
                         run.skipped_packets += 1;
@@ -261,7 +273,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
                     event::CAPTURE_STOPPED | event::RT_FROM_FILE_STOPPED | event::QTM_SHUTTING_DOWN,
                 ))) => {
                     let new = on.finish();
-                    o.found(&mut publisher, new)?;
+                    o.found(&mut publisher, new, on.take_windows())?;
                     run.stopped = true;
                     break 'connect;
                 }
@@ -292,7 +304,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
         && let Some(on) = online.as_mut()
     {
         let new = on.finish();
-        o.found(&mut publisher, new)?;
+        o.found(&mut publisher, new, on.take_windows())?;
     }
     let done = publisher.finish()?;
     o.record(done)?;
@@ -302,6 +314,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
     }
     run.reconnects = connections.saturating_sub(1);
     run.items = o.items;
+    run.windows = o.windows;
     run.outcomes = o
         .outcomes
         .into_iter()

@@ -108,6 +108,7 @@ fn run(cli: Cli) -> Result<(), String> {
             disconnect_at: cli.disconnect_at,
             malformed_at: cli.malformed_at,
             bad_header_at: cli.bad_header_at,
+            quit_at: None,
         },
     };
     let listener = TcpListener::bind(&cli.listen)

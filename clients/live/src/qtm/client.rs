@@ -191,7 +191,7 @@ impl QtmClient {
 
     /// The next frame or event. An error packet is [`QtmError::Refused`]; a malformed data
     /// packet [`QtmError::Data`] (the stream can go on).
-    pub fn next(&mut self) -> Result<Message, QtmError> {
+    pub fn next_message(&mut self) -> Result<Message, QtmError> {
         loop {
             let p = self.read()?;
             return match p.kind {

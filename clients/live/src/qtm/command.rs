@@ -131,7 +131,7 @@ impl Command {
                     .ok_or_else(|| arg("Version", a))
             }
             "getparameters" => Ok(Command::GetParameters(
-                words[1..].iter().map(|w| w.to_string()).collect(),
+                words[1..].iter().map(|w| group_name(w)).collect(),
             )),
             "streamframes" => {
                 let rate = words.get(1).copied().unwrap_or("");
@@ -165,6 +165,29 @@ impl Command {
             _ => Err(CommandError::Unknown(first.to_string())),
         }
     }
+}
+
+/// A parameter group's name as QTM spells it (`3d` reads as `3D`); a group footstrike does
+/// not know is kept as written.
+fn group_name(w: &str) -> String {
+    const GROUPS: [&str; 12] = [
+        "All",
+        "General",
+        "3D",
+        "6D",
+        "Analog",
+        "Force",
+        "Image",
+        "GazeVector",
+        "EyeTracker",
+        "Skeleton",
+        "Calibration",
+        "Timecode",
+    ];
+    GROUPS
+        .iter()
+        .find(|g| g.eq_ignore_ascii_case(w))
+        .map_or_else(|| w.to_owned(), |g| (*g).to_owned())
 }
 
 impl fmt::Display for Command {

@@ -119,6 +119,8 @@ pub struct Faults {
     /// Before this frame, a header with an undefined packet type (framing lost); the
     /// connection is then closed.
     pub bad_header_at: Vec<usize>,
+    /// Before this frame, close the connection and stop serving (QTM gone for good).
+    pub quit_at: Option<usize>,
 }
 
 /// How to play.
@@ -155,6 +157,7 @@ struct Playback<'a> {
     head: usize,
     disconnected: Vec<usize>,
     ended: bool,
+    quit: bool,
 }
 
 /// Serves `rec` on `listener`, one connection at a time, until the trial has been played to
@@ -166,6 +169,7 @@ pub fn serve(listener: &TcpListener, rec: &Recording, opts: &ServerOptions) -> i
         head: 0,
         disconnected: Vec::new(),
         ended: false,
+        quit: false,
     };
     for stream in listener.incoming() {
         let stream = stream?;
@@ -179,6 +183,9 @@ pub fn serve(listener: &TcpListener, rec: &Recording, opts: &ServerOptions) -> i
             )
         {
             eprintln!("footstrike-qtm-server: connection: {e}");
+        }
+        if play.quit {
+            return Ok(());
         }
         if play.ended {
             if !opts.repeat {
@@ -258,6 +265,11 @@ impl Playback<'_> {
                 continue;
             }
             let faults = &self.opts.faults;
+            if faults.quit_at == Some(f) {
+                self.quit = true;
+                let _ = stream.shutdown(Shutdown::Both);
+                return Ok(());
+            }
             if faults.disconnect_at.contains(&f) && !self.disconnected.contains(&f) {
                 self.disconnected.push(f);
                 let _ = stream.shutdown(Shutdown::Both);
@@ -279,7 +291,7 @@ impl Playback<'_> {
             if faults.drop.iter().any(|&(a, n)| (a..a + n).contains(&f)) {
                 continue;
             }
-            if sent % every != 0 {
+            if !sent.is_multiple_of(*every) {
                 sent += 1;
                 continue;
             }
@@ -324,9 +336,11 @@ impl Playback<'_> {
             let base = &self.rec.frames[r];
             frame.frame = frame.frame - base.frame + 1;
             frame.timestamp_us -= base.timestamp_us;
+            // The plates' sample numbers restart at the same instant as the timestamps.
             if let Some(plates) = &mut frame.forces {
-                for (p, b) in plates.iter_mut().zip(base.forces.iter().flatten()) {
-                    p.first_sample -= b.first_sample;
+                for (p, q) in plates.iter_mut().zip(&self.rec.params.plates) {
+                    let shift = (base.timestamp_us as f64 * 1e-6 * q.frequency_hz).round();
+                    p.first_sample -= shift as i32;
                 }
             }
         }
