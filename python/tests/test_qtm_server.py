@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import os
 import subprocess
 import tomllib
 import xml.etree.ElementTree as ET
@@ -15,7 +16,10 @@ from pathlib import Path
 
 import pytest
 
-qtm_rt = pytest.importorskip("qtm_rt")
+if os.environ.get("CI"):
+    import qtm_rt  # .ci/run installs it: a skip there would hide the check
+else:
+    qtm_rt = pytest.importorskip("qtm_rt")
 
 REPO = Path(__file__).resolve().parents[2]
 TRIAL = REPO / "data/gait/opensim-rajagopal-running/run4.toml"
