@@ -261,7 +261,14 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
         }
         let rx = reader(client);
         loop {
-            match rx.recv_timeout(Duration::from_millis(20)) {
+            // While results are awaited, the daemon's answers are looked for every 50 us, not
+            // only when the next frame comes.
+            let wait = if publisher.pending() > 0 {
+                Duration::from_micros(50)
+            } else {
+                Duration::from_millis(20)
+            };
+            match rx.recv_timeout(wait) {
                 Ok(Ok(Message::Frame(f))) => match on.push(&f) {
                     Ok(new) => o.found(&mut publisher, new, on.take_windows())?,
                     Err(e) => {
