@@ -4,9 +4,10 @@
 //! that plays a recorded trial); [`capture`] appends the frames as they arrive in the
 //! replay's types; [`online`] finds the touchdowns and builds their states with the replay's
 //! code from the data that has arrived; [`session`] runs a connection to QTM and the daemon,
-//! reconnecting when the capture goes away.
+//! reconnecting when the capture goes away; [`page`] shows each step in a browser as it lands.
 
 pub mod capture;
 pub mod online;
+pub mod page;
 pub mod qtm;
 pub mod session;

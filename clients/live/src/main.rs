@@ -2,7 +2,7 @@
 //! running footstrike daemon as it happens, each result printed as it comes.
 //!
 //! ```text
-//! footstrike-live TRIAL.toml --qtm HOST:PORT [--prefix P] [--json]
+//! footstrike-live TRIAL.toml --qtm HOST:PORT [--prefix P] [--json] [--http 127.0.0.1:PORT]
 //! ```
 
 use std::path::PathBuf;
@@ -10,8 +10,9 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
+use footstrike_live::page::Page;
 use footstrike_live::qtm::command::Version;
-use footstrike_live::session::{LiveOptions, run};
+use footstrike_live::session::{LiveOptions, run_with_page};
 use footstrike_msgs::ModelOptions;
 use footstrike_msgs::service::DEFAULT_PREFIX;
 use footstrike_replay::replay::Options;
@@ -53,6 +54,13 @@ struct Cli {
     /// Seconds to wait for the last results.
     #[arg(long, default_value_t = 5.0)]
     result_timeout: f64,
+    /// Serve the live page on this address (HOST:PORT, port 0: any free one; the URL is
+    /// printed on stderr).
+    #[arg(long)]
+    http: Option<String>,
+    /// Seconds to keep serving the live page after the run is over.
+    #[arg(long, default_value_t = 0.0)]
+    http_linger: f64,
 }
 
 fn seconds(name: &str, v: f64) -> Result<Duration, String> {
@@ -96,8 +104,30 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let page = match &cli.http {
+        Some(addr) => {
+            let title = footstrike_replay::manifest::LoadedManifest::load(&cli.trial)
+                .map(|m| m.manifest.name.clone())
+                .unwrap_or_else(|_| cli.trial.display().to_string());
+            match Page::start(addr, &title) {
+                Ok(p) => {
+                    eprintln!("footstrike-live: live page on http://{}/", p.addr());
+                    Some(p)
+                }
+                Err(e) => {
+                    eprintln!("footstrike-live: --http {addr}: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        None => None,
+    };
     let mut out = std::io::stdout().lock();
-    match run(&cli.trial, &opts, &mut out) {
+    let result = run_with_page(&cli.trial, &opts, &mut out, page.as_ref());
+    if page.is_some() && cli.http_linger.is_finite() && cli.http_linger > 0.0 {
+        std::thread::sleep(Duration::from_secs_f64(cli.http_linger));
+    }
+    match result {
         Ok(r) => {
             eprintln!(
                 "footstrike-live: {} touchdowns, {} capture(s), {} reconnect(s), {} frames missing, {} malformed packets skipped",

@@ -26,6 +26,7 @@ use footstrike_replay::trial::Calibration;
 
 use crate::capture::CaptureError;
 use crate::online::Online;
+use crate::page::Page;
 use crate::qtm::client::{Message, QtmClient, QtmError};
 use crate::qtm::command::{Component, Version};
 use crate::qtm::packet::event;
@@ -132,6 +133,7 @@ fn reader(mut client: QtmClient) -> Receiver<Result<Message, QtmError>> {
 
 struct Output<'a> {
     out: &'a mut dyn Write,
+    page: Option<&'a Page>,
     json: bool,
     items: Vec<Item>,
     outcomes: Vec<Option<Outcome>>,
@@ -144,6 +146,9 @@ impl Output<'_> {
             &self.items[key],
             self.outcomes[key].as_ref().expect("known"),
         );
+        if let Some(p) = self.page {
+            p.push(json_line(it, o));
+        }
         if self.json {
             writeln!(self.out, "{}", json_line(it, o))?;
         } else {
@@ -189,6 +194,30 @@ impl Output<'_> {
 /// Runs the live client for the trial manifest at `manifest`, writing rows or lines to `out`
 /// and warnings to stderr.
 pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<LiveRun, LiveError> {
+    run_with_page(manifest, opts, out, None)
+}
+
+/// [`run`], each step also pushed to the live `page` as it is printed (the page is told when
+/// the run is over, also when it fails).
+pub fn run_with_page(
+    manifest: &Path,
+    opts: &LiveOptions,
+    out: &mut dyn Write,
+    page: Option<&Page>,
+) -> Result<LiveRun, LiveError> {
+    let r = run_inner(manifest, opts, out, page);
+    if let Some(p) = page {
+        p.finish();
+    }
+    r
+}
+
+fn run_inner(
+    manifest: &Path,
+    opts: &LiveOptions,
+    out: &mut dyn Write,
+    page: Option<&Page>,
+) -> Result<LiveRun, LiveError> {
     let manifest = LoadedManifest::load(manifest)?;
     let calibration = Calibration::load(&manifest);
     if let Some(p) = &calibration.static_problem {
@@ -204,6 +233,7 @@ pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<L
     let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
     let mut o = Output {
         out,
+        page,
         json: opts.json,
         items: Vec::new(),
         outcomes: Vec::new(),
