@@ -1,8 +1,8 @@
 """Fixtures: the workspace's binaries (`footstrike`, `footstrike-replay`,
-`footstrike-qtm-server`) and a real daemon.
+`footstrike-qtm-server`, `footstrike-live`) and a real daemon.
 
 The binaries are taken from ``FOOTSTRIKE_BIN`` / ``FOOTSTRIKE_REPLAY_BIN`` /
-``FOOTSTRIKE_QTM_SERVER_BIN`` when set, else from
+``FOOTSTRIKE_QTM_SERVER_BIN`` / ``FOOTSTRIKE_LIVE_BIN`` when set, else from
 ``target/release`` of the workspace (what CI has after ``cargo test --workspace --release``),
 else built there with ``cargo build --release``.
 """
@@ -57,6 +57,11 @@ def replay_bin() -> Path:
 @pytest.fixture(scope="session")
 def qtm_server_bin() -> Path:
     return _binary("FOOTSTRIKE_QTM_SERVER_BIN", "footstrike-qtm-server", "footstrike-live")
+
+
+@pytest.fixture(scope="session")
+def live_bin() -> Path:
+    return _binary("FOOTSTRIKE_LIVE_BIN", "footstrike-live", "footstrike-live")
 
 
 def unique_prefix(tag: str) -> str:

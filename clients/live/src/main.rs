@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! footstrike-live TRIAL.toml --qtm HOST:PORT [--prefix P] [--json] [--http 127.0.0.1:PORT]
+//!     [--lsl-out NAME [--lsl-wait S]]
 //! ```
 
 use std::path::PathBuf;
@@ -10,9 +11,10 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
+use footstrike_live::lsl::Outlet;
 use footstrike_live::page::Page;
 use footstrike_live::qtm::command::Version;
-use footstrike_live::session::{LiveOptions, run_with_page};
+use footstrike_live::session::{LiveOptions, Sinks, run_with};
 use footstrike_msgs::ModelOptions;
 use footstrike_msgs::service::DEFAULT_PREFIX;
 use footstrike_replay::replay::Options;
@@ -61,6 +63,13 @@ struct Cli {
     /// Seconds to keep serving the live page after the run is over.
     #[arg(long, default_value_t = 0.0)]
     http_linger: f64,
+    /// An LSL outlet of this name: one sample per touchdown (liblsl loaded at run time:
+    /// FOOTSTRIKE_LIBLSL, else liblsl.so).
+    #[arg(long)]
+    lsl_out: Option<String>,
+    /// Seconds to wait for a consumer of the LSL outlet (LabRecorder) before connecting to QTM.
+    #[arg(long, default_value_t = 0.0)]
+    lsl_wait: f64,
 }
 
 fn seconds(name: &str, v: f64) -> Result<Duration, String> {
@@ -122,8 +131,44 @@ fn main() -> ExitCode {
         }
         None => None,
     };
+    let outlet = match &cli.lsl_out {
+        Some(name) => {
+            let ids = footstrike_replay::manifest::LoadedManifest::load(&cli.trial)
+                .map(|m| (m.manifest.ids.pipeline, m.manifest.ids.subject))
+                .unwrap_or((0, 0));
+            match Outlet::open(name, ids.0, ids.1) {
+                Ok(o) => {
+                    eprintln!("footstrike-live: LSL outlet {name:?}");
+                    if cli.lsl_wait > 0.0 && cli.lsl_wait.is_finite() {
+                        if o.wait_for_consumers(cli.lsl_wait) {
+                            eprintln!("footstrike-live: LSL outlet {name:?} has a consumer");
+                        } else {
+                            eprintln!(
+                                "footstrike-live: no consumer of LSL outlet {name:?} within {} s; going on",
+                                cli.lsl_wait
+                            );
+                        }
+                    }
+                    Some(o)
+                }
+                Err(e) => {
+                    eprintln!("footstrike-live: --lsl-out: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        None => None,
+    };
     let mut out = std::io::stdout().lock();
-    let result = run_with_page(&cli.trial, &opts, &mut out, page.as_ref());
+    let sinks = Sinks {
+        page: page.as_ref(),
+        lsl: outlet.as_ref(),
+    };
+    let result = run_with(&cli.trial, &opts, &mut out, sinks);
+    if outlet.is_some() {
+        // The last samples on their way to the consumers before the outlet closes.
+        std::thread::sleep(Duration::from_secs(1));
+    }
     if page.is_some() && cli.http_linger.is_finite() && cli.http_linger > 0.0 {
         std::thread::sleep(Duration::from_secs_f64(cli.http_linger));
     }

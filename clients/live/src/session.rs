@@ -25,6 +25,7 @@ use footstrike_replay::report::{TABLE_HEADER, json_line, summary, table_row};
 use footstrike_replay::trial::Calibration;
 
 use crate::capture::CaptureError;
+use crate::lsl::Outlet;
 use crate::online::Online;
 use crate::page::Page;
 use crate::qtm::client::{Message, QtmClient, QtmError};
@@ -134,6 +135,7 @@ fn reader(mut client: QtmClient) -> Receiver<Result<Message, QtmError>> {
 struct Output<'a> {
     out: &'a mut dyn Write,
     page: Option<&'a Page>,
+    lsl: Option<&'a Outlet>,
     json: bool,
     items: Vec<Item>,
     outcomes: Vec<Option<Outcome>>,
@@ -148,6 +150,11 @@ impl Output<'_> {
         );
         if let Some(p) = self.page {
             p.push(json_line(it, o));
+        }
+        if let Some(l) = self.lsl
+            && let Err(e) = l.push(it, o)
+        {
+            eprintln!("footstrike-live: LSL output: {e}");
         }
         if self.json {
             writeln!(self.out, "{}", json_line(it, o))?;
@@ -194,19 +201,27 @@ impl Output<'_> {
 /// Runs the live client for the trial manifest at `manifest`, writing rows or lines to `out`
 /// and warnings to stderr.
 pub fn run(manifest: &Path, opts: &LiveOptions, out: &mut dyn Write) -> Result<LiveRun, LiveError> {
-    run_with_page(manifest, opts, out, None)
+    run_with(manifest, opts, out, Sinks::default())
 }
 
-/// [`run`], each step also pushed to the live `page` as it is printed (the page is told when
-/// the run is over, also when it fails).
-pub fn run_with_page(
+/// Where else each step goes as it is printed.
+#[derive(Clone, Copy, Default)]
+pub struct Sinks<'a> {
+    /// The live page (told when the run is over, also when it fails).
+    pub page: Option<&'a Page>,
+    /// The LSL outlet: one sample per touchdown.
+    pub lsl: Option<&'a Outlet>,
+}
+
+/// [`run`], each step also pushed to `sinks` as it is printed.
+pub fn run_with(
     manifest: &Path,
     opts: &LiveOptions,
     out: &mut dyn Write,
-    page: Option<&Page>,
+    sinks: Sinks<'_>,
 ) -> Result<LiveRun, LiveError> {
-    let r = run_inner(manifest, opts, out, page);
-    if let Some(p) = page {
+    let r = run_inner(manifest, opts, out, sinks);
+    if let Some(p) = sinks.page {
         p.finish();
     }
     r
@@ -216,7 +231,7 @@ fn run_inner(
     manifest: &Path,
     opts: &LiveOptions,
     out: &mut dyn Write,
-    page: Option<&Page>,
+    sinks: Sinks<'_>,
 ) -> Result<LiveRun, LiveError> {
     let manifest = LoadedManifest::load(manifest)?;
     let calibration = Calibration::load(&manifest);
@@ -233,7 +248,8 @@ fn run_inner(
     let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
     let mut o = Output {
         out,
-        page,
+        page: sinks.page,
+        lsl: sinks.lsl,
         json: opts.json,
         items: Vec::new(),
         outcomes: Vec::new(),

@@ -109,3 +109,25 @@ fn the_live_binary_says_when_qtm_is_not_there() {
         "{stderr}"
     );
 }
+
+#[test]
+fn lsl_output_without_liblsl_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_footstrike-live"))
+        .args([
+            gait(TRIAL).to_str().unwrap(),
+            "--qtm",
+            "127.0.0.1:9",
+            "--lsl-out",
+            "footstrike-test",
+        ])
+        .env("FOOTSTRIKE_LIBLSL", "/nonexistent/liblsl.so")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("cannot load liblsl (/nonexistent/liblsl.so)")
+            && stderr.contains("FOOTSTRIKE_LIBLSL"),
+        "{stderr}"
+    );
+}
