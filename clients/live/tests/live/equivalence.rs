@@ -9,11 +9,13 @@
 
 use footstrike::evaluation::impact_result;
 use footstrike::model::Body;
+use footstrike_live::online::Online;
 use footstrike_live::qtm::server::ServerOptions;
 use footstrike_msgs::Foot;
+use footstrike_replay::manifest::DetectionMethod;
 use footstrike_replay::plan::{Item, from_trial};
 use footstrike_replay::replay::Outcome;
-use footstrike_replay::trial::Trial;
+use footstrike_replay::trial::{Calibration, Trial};
 use std::ops::Range;
 
 use crate::util::*;
@@ -217,4 +219,41 @@ fn live_equals_the_replay_fukuchi_one_plate_under_both_feet() {
 #[test]
 fn live_equals_the_replay_hamner() {
     equivalence("opensim-hamner2010-running/subject02_running.toml", 25);
+}
+
+/// The kinematic fallback online (every 0.1 s of capture, over the window) finds the
+/// replay's kinematic touchdowns of the whole stream: the same number, feet and order, each
+/// within one frame (the floor levels come from the window).
+fn kinematic(rel: &str) {
+    let (mut manifest, rec) = recording(rel);
+    manifest.manifest.detection.method = Some(DetectionMethod::Kinematic);
+    let (_, reference) = crate::util::reference(&manifest, &rec);
+    assert!(reference.len() > 10);
+    let cal = Calibration::load(&manifest);
+    let mut on = Online::new(manifest, cal, rec.params.clone(), 10.0).unwrap();
+    let mut live = Vec::new();
+    for f in &rec.frames {
+        live.extend(on.push(f).unwrap());
+    }
+    live.extend(on.finish());
+    assert_eq!(live.len(), reference.len());
+    let frame = 1.0 / rec.params.frequency_hz;
+    let mut moved = 0;
+    for (l, r) in live.iter().zip(&reference) {
+        assert_eq!(l.foot, r.foot);
+        let dt = (l.time_s.unwrap() - r.time_s.unwrap()).abs();
+        assert!(dt <= frame + 1e-6, "{dt} s at {:?}", r.time_s);
+        moved += usize::from(dt > 1e-6);
+        assert!(l.state.is_ok() == r.state.is_ok());
+    }
+    eprintln!(
+        "{rel}: {} kinematic touchdowns, {moved} a frame off",
+        live.len()
+    );
+}
+
+#[test]
+fn the_kinematic_fallback_online_finds_the_replays_touchdowns() {
+    kinematic("opensim-rajagopal-running/run4.toml");
+    kinematic("fukuchi2017-running/RBDS001runT25.toml");
 }
