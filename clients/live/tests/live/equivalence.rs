@@ -238,17 +238,18 @@ fn kinematic(rel: &str) {
     live.extend(on.finish());
     assert_eq!(live.len(), reference.len());
     let frame = 1.0 / rec.params.frequency_hz;
-    let mut moved = 0;
+    let mut worst = 0.0f64;
     for (l, r) in live.iter().zip(&reference) {
         assert_eq!(l.foot, r.foot);
         let dt = (l.time_s.unwrap() - r.time_s.unwrap()).abs();
         assert!(dt <= frame + 1e-6, "{dt} s at {:?}", r.time_s);
-        moved += usize::from(dt > 1e-6);
+        worst = worst.max(dt);
         assert!(l.state.is_ok() == r.state.is_ok());
     }
     eprintln!(
-        "{rel}: {} kinematic touchdowns, {moved} a frame off",
-        live.len()
+        "{rel}: {} kinematic touchdowns, max |dt| {:.2} ms",
+        live.len(),
+        worst * 1e3
     );
 }
 
