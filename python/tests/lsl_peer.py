@@ -1,24 +1,127 @@
 """Run inside a network namespace of its own (``unshare --net``) by ``test_lsl.py``: brings
-up the loopback interface, starts the daemon, our QTM server and ``footstrike-live
---lsl-out``, reads the outlet with liblsl's own inlet (the ``mne_lsl`` package's liblsl) and
-prints what it got as one JSON document on stdout.
+up the loopback interface and starts the daemon, then
 
-Arguments: a JSON object with the binaries, the trial, the prefix and the stream name.
+- ``outlet`` mode: our QTM server and ``footstrike-live --lsl-out``, whose outlet it reads
+  with liblsl's own inlet (the ``mne_lsl`` package's liblsl);
+- ``inlet`` mode: ``footstrike-live --qtm ... --kinematic`` against our QTM server (the
+  reference), then ``footstrike-live --lsl`` reading the trial's markers from liblsl's own
+  outlet, in the Qualisys LSL app's shape (type Mocap, float32, ``NAME_X/_Y/_Z`` labels);
+
+and prints what it got as one JSON document on stdout.
+
+Arguments: a JSON object with the mode, the binaries, the trial, the prefix and the stream
+name (and, for ``inlet``, the markers file).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import threading
 import time
 
 
+def read_trc(path: str) -> tuple[list[str], list[float], list[list[float]], str]:
+    """Marker names, frame times, each frame's coordinates (NaN where empty) and the unit."""
+    lines = open(path).read().splitlines()
+    header = dict(zip(lines[1].split("\t"), lines[2].split("\t")))
+    names = [n for n in lines[3].split("\t")[2:] if n.strip()]
+    times, frames = [], []
+    for line in lines[5:]:
+        cells = line.split("\t")
+        if len(cells) < 2 or not cells[0].strip():
+            continue
+        times.append(float(cells[1]))
+        cells = cells[2 : 2 + 3 * len(names)]
+        cells += [""] * (3 * len(names) - len(cells))
+        frames.append([float(c) if c.strip() else math.nan for c in cells])
+    return names, times, frames, header["Units"].strip()
+
+
+def start_daemon(cfg: dict, procs: list) -> None:
+    daemon = subprocess.Popen(
+        [cfg["footstrike"], "serve", "--prefix", cfg["prefix"]],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    procs.append(daemon)
+    ready = threading.Event()
+
+    def watch() -> None:
+        for line in daemon.stderr:
+            if "ready" in line:
+                ready.set()
+
+    threading.Thread(target=watch, daemon=True).start()
+    if not ready.wait(60):
+        raise SystemExit("the daemon did not become ready")
+
+
+def inlet_mode(cfg: dict, links: str) -> None:
+    import numpy as np
+    from mne_lsl.lsl import StreamInfo, StreamOutlet, local_clock
+
+    procs: list[subprocess.Popen] = []
+    try:
+        start_daemon(cfg, procs)
+        server = subprocess.Popen(
+            [cfg["server"], cfg["trial"], "--listen", "127.0.0.1:0", "--as-fast-as-possible"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        procs.append(server)
+        addr = server.stdout.readline().strip()
+        common = ["--prefix", cfg["prefix"], "--json", "--ready-timeout", "30", "--result-timeout", "30"]
+        qtm = subprocess.run(
+            [cfg["live"], cfg["trial"], "--qtm", addr, "--kinematic", *common],
+            capture_output=True, text=True, timeout=120,
+        )
+        names, times, frames, unit = read_trc(cfg["markers"])
+        rate = round(1.0 / (times[1] - times[0]))
+        sinfo = StreamInfo(cfg["name"], "Mocap", 3 * len(names), float(rate), "float32", "qualisys-test")
+        sinfo.set_channel_names([f"{n}_{a}" for n in names for a in "XYZ"])
+        sinfo.set_channel_units(unit)
+        outlet = StreamOutlet(sinfo)
+        live = subprocess.Popen(
+            [cfg["live"], cfg["trial"], "--lsl", cfg["name"], "--reconnect", "3", *common],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        procs.append(live)
+        if not outlet.wait_for_consumers(60):
+            raise SystemExit("footstrike-live did not connect to the LSL outlet")
+        t0 = local_clock() + 1.0
+        for t, x in zip(times, frames):
+            outlet.push_sample(np.asarray(x, dtype=np.float32), timestamp=t0 + t)
+        out, err = live.communicate(timeout=120)
+        print(json.dumps({
+            "links": links,
+            "t0": t0,
+            "rate": rate,
+            "qtm": [json.loads(l) for l in qtm.stdout.splitlines() if l.strip()],
+            "qtm_rc": qtm.returncode,
+            "qtm_stderr": qtm.stderr,
+            "lsl": [json.loads(l) for l in out.splitlines() if l.strip()],
+            "lsl_rc": live.returncode,
+            "lsl_stderr": err,
+        }))
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
 def main() -> None:
     cfg = json.loads(sys.argv[1])
     subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
     links = subprocess.run(["ip", "-o", "link"], check=True, capture_output=True, text=True).stdout
+    if cfg.get("mode") == "inlet":
+        inlet_mode(cfg, links)
+        return
     from mne_lsl.lsl import StreamInlet, resolve_streams
 
     procs: list[subprocess.Popen] = []

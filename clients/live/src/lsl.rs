@@ -249,3 +249,343 @@ pub fn sample(item: &Item, outcome: &Outcome) -> [f64; 9] {
         Outcome::Error(_) => [time, foot, si, pattern, nan, nan, nan, nan, -1.0],
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The inlet
+
+type Resolve = unsafe extern "C" fn(
+    *mut *mut c_void,
+    u32,
+    *const c_char,
+    *const c_char,
+    c_int,
+    c_double,
+) -> c_int;
+type CreateInlet = unsafe extern "C" fn(*mut c_void, c_int, c_int, c_int) -> *mut c_void;
+type FullInfo = unsafe extern "C" fn(*mut c_void, c_double, *mut c_int) -> *mut c_void;
+type OpenStream = unsafe extern "C" fn(*mut c_void, c_double, *mut c_int);
+type InfoInt = unsafe extern "C" fn(*mut c_void) -> c_int;
+type InfoDouble = unsafe extern "C" fn(*mut c_void) -> c_double;
+type Child = unsafe extern "C" fn(*mut c_void, *const c_char) -> *mut c_void;
+type ChildValue = unsafe extern "C" fn(*mut c_void, *const c_char) -> *const c_char;
+type IsEmpty = unsafe extern "C" fn(*mut c_void) -> c_int;
+type PullF = unsafe extern "C" fn(*mut c_void, *mut f32, c_int, c_double, *mut c_int) -> c_double;
+type TimeCorrection = unsafe extern "C" fn(*mut c_void, c_double, *mut c_int) -> c_double;
+
+/// liblsl's `cft_float32`.
+const CFT_FLOAT32: c_int = 1;
+/// liblsl's `lsl_timeout_error`.
+const LSL_TIMEOUT: c_int = -1;
+/// liblsl's `lsl_lost_error`.
+const LSL_LOST: c_int = -2;
+
+/// A markers stream in the Qualisys LSL app's shape: one float32 channel per marker axis,
+/// the labels in the description (`channels/channel/label`: `NAME_X`, `NAME_Y`, `NAME_Z`, or
+/// a `marker` child with the name), the unit in `unit` (`mm`, `millimeters`, `cm`, `m`,
+/// `meters`; absent: mm).
+pub struct Inlet {
+    inlet: *mut c_void,
+    pull: PullF,
+    correction: TimeCorrection,
+    destroy: Destroy,
+    /// Marker names, in the stream's order.
+    pub labels: Vec<String>,
+    /// Nominal rate, Hz.
+    pub rate_hz: f64,
+    /// Millimetres per unit of the stream.
+    pub mm_per_unit: f32,
+    buffer: Vec<f32>,
+    _lib: Library,
+}
+
+// The inlet is used from one thread at a time.
+unsafe impl Send for Inlet {}
+
+/// The marker name and axis (0, 1, 2) of a channel label `NAME_X` (also `.`, `-`, ` `, `:`
+/// before the axis; any case).
+fn split_axis(label: &str) -> Option<(String, usize)> {
+    let l = label.trim();
+    let axis = match l.chars().last()?.to_ascii_uppercase() {
+        'X' => 0,
+        'Y' => 1,
+        'Z' => 2,
+        _ => return None,
+    };
+    let name = &l[..l.len() - 1];
+    let name = name.strip_suffix(['_', '.', '-', ' ', ':'])?;
+    (!name.is_empty()).then(|| (name.to_owned(), axis))
+}
+
+/// Markers of a stream's channel descriptions `(label, marker, unit)`: names in order, mm per
+/// unit.
+pub fn markers_of(channels: &[(String, String, String)]) -> Result<(Vec<String>, f32), LslError> {
+    if channels.is_empty() || !channels.len().is_multiple_of(3) {
+        return Err(LslError::Call(format!(
+            "the stream's description has {} channel labels, not three per marker",
+            channels.len()
+        )));
+    }
+    let mut names = Vec::new();
+    for (k, c) in channels.chunks(3).enumerate() {
+        let mut name = None;
+        for (axis, (label, marker, _)) in c.iter().enumerate() {
+            let (n, a) = split_axis(label)
+                .map(|(n, a)| (if marker.is_empty() { n } else { marker.clone() }, a))
+                .ok_or_else(|| {
+                    LslError::Call(format!(
+                        "channel {} label {label:?} is not MARKER_X, _Y or _Z",
+                        3 * k + axis
+                    ))
+                })?;
+            if a != axis || name.as_ref().is_some_and(|x: &String| *x != n) {
+                return Err(LslError::Call(format!(
+                    "channels {}..{} are not one marker's X, Y, Z: {c:?}",
+                    3 * k,
+                    3 * k + 2
+                )));
+            }
+            name = Some(n);
+        }
+        names.push(name.expect("three channels"));
+    }
+    let unit = channels[0].2.trim().to_ascii_lowercase();
+    let mm = match unit.as_str() {
+        "" | "mm" | "millimeter" | "millimeters" | "millimetre" | "millimetres" => 1.0,
+        "cm" | "centimeters" | "centimetres" => 10.0,
+        "m" | "meter" | "meters" | "metre" | "metres" => 1000.0,
+        _ => return Err(LslError::Call(format!("unit {unit:?} is not mm, cm or m"))),
+    };
+    Ok((names, mm))
+}
+
+/// One sample: its time on the receiver's clock (LSL timestamp plus the clock offset), s,
+/// and the markers in millimetres (NaN where unseen).
+pub type MarkerSample = (f64, Vec<[f32; 3]>);
+
+impl Inlet {
+    /// Resolves the stream `name` (waiting up to `timeout_s`), reads its description and opens
+    /// it.
+    pub fn open(name: &str, timeout_s: f64) -> Result<Inlet, LslError> {
+        let path = std::env::var("FOOTSTRIKE_LIBLSL").unwrap_or_else(|_| "liblsl.so".into());
+        // SAFETY: as for the outlet.
+        let lib = unsafe { Library::new(&path) }.map_err(|source| LslError::Load {
+            path: path.clone(),
+            source,
+        })?;
+        macro_rules! sym {
+            ($name:literal, $t:ty) => {
+                // SAFETY: the symbol is liblsl's C API function of this signature (lsl_c.h).
+                *unsafe { lib.get::<$t>($name) }.map_err(|source| LslError::Load {
+                    path: path.clone(),
+                    source,
+                })?
+            };
+        }
+        let resolve = sym!(b"lsl_resolve_byprop\0", Resolve);
+        let create = sym!(b"lsl_create_inlet\0", CreateInlet);
+        let full_info = sym!(b"lsl_get_fullinfo\0", FullInfo);
+        let open_stream = sym!(b"lsl_open_stream\0", OpenStream);
+        let channel_count = sym!(b"lsl_get_channel_count\0", InfoInt);
+        let channel_format = sym!(b"lsl_get_channel_format\0", InfoInt);
+        let srate = sym!(b"lsl_get_nominal_srate\0", InfoDouble);
+        let get_desc = sym!(b"lsl_get_desc\0", Desc);
+        let child = sym!(b"lsl_child\0", Child);
+        let next_sibling = sym!(b"lsl_next_sibling_n\0", Child);
+        let child_value = sym!(b"lsl_child_value_n\0", ChildValue);
+        let empty = sym!(b"lsl_empty\0", IsEmpty);
+        let destroy_info = sym!(b"lsl_destroy_streaminfo\0", Destroy);
+        let pull = sym!(b"lsl_pull_sample_f\0", PullF);
+        let correction = sym!(b"lsl_time_correction\0", TimeCorrection);
+        let destroy = sym!(b"lsl_destroy_inlet\0", Destroy);
+        let (prop, value) = (cstr("name")?, cstr(name)?);
+        let mut found = [std::ptr::null_mut::<c_void>(); 4];
+        // SAFETY: `found` has room for 4 infos.
+        let n = unsafe {
+            resolve(
+                found.as_mut_ptr(),
+                4,
+                prop.as_ptr(),
+                value.as_ptr(),
+                1,
+                timeout_s,
+            )
+        };
+        if n <= 0 {
+            return Err(LslError::Call(format!(
+                "no LSL stream named {name:?} found within {timeout_s} s"
+            )));
+        }
+        for extra in &found[1..n as usize] {
+            // SAFETY: resolved infos we do not use.
+            unsafe { destroy_info(*extra) };
+        }
+        // SAFETY: `found[0]` is a resolved info; the inlet keeps its own copy.
+        let inlet = unsafe { create(found[0], 360, 0, 1) };
+        // SAFETY: not used after this.
+        unsafe { destroy_info(found[0]) };
+        if inlet.is_null() {
+            return Err(LslError::Call("lsl_create_inlet returned null".into()));
+        }
+        let fail = |what: &str, ec: c_int| {
+            // SAFETY: the inlet is not used after this.
+            unsafe { destroy(inlet) };
+            LslError::Call(format!("{what}: error {ec}"))
+        };
+        let mut ec: c_int = 0;
+        // SAFETY: a live inlet.
+        let info = unsafe { full_info(inlet, timeout_s, &mut ec) };
+        if ec != 0 || info.is_null() {
+            return Err(fail("the stream's description", ec));
+        }
+        // SAFETY: `info` is live until destroyed below.
+        let (count, format, rate) =
+            unsafe { (channel_count(info), channel_format(info), srate(info)) };
+        let mut channels = Vec::new();
+        let text = |e: *mut c_void, n: &str| -> String {
+            let Ok(c) = cstr(n) else { return String::new() };
+            // SAFETY: `e` is an element of `info`; liblsl returns a NUL-terminated string it
+            // owns ("" where absent).
+            let p = unsafe { child_value(e, c.as_ptr()) };
+            if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: as above.
+                unsafe { std::ffi::CStr::from_ptr(p) }
+                    .to_string_lossy()
+                    .into_owned()
+            }
+        };
+        let (chs, ch) = (cstr("channels")?, cstr("channel")?);
+        // SAFETY: elements of `info`'s description.
+        unsafe {
+            let mut e = child(child(get_desc(info), chs.as_ptr()), ch.as_ptr());
+            while empty(e) == 0 {
+                channels.push((text(e, "label"), text(e, "marker"), text(e, "unit")));
+                e = next_sibling(e, ch.as_ptr());
+            }
+            destroy_info(info);
+        }
+        if format != CFT_FLOAT32 {
+            return Err(fail("the stream is not float32 (channel format)", format));
+        }
+        if channels.len() != count as usize {
+            return Err(fail(
+                &format!(
+                    "the description labels {} of {count} channels",
+                    channels.len()
+                ),
+                0,
+            ));
+        }
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(fail("the stream has no nominal rate", 0));
+        }
+        let (labels, mm_per_unit) = markers_of(&channels).inspect_err(|_| {
+            // SAFETY: the inlet is not used after this.
+            unsafe { destroy(inlet) };
+        })?;
+        // SAFETY: a live inlet.
+        unsafe { open_stream(inlet, timeout_s, &mut ec) };
+        if ec != 0 {
+            return Err(fail("opening the stream", ec));
+        }
+        Ok(Inlet {
+            inlet,
+            pull,
+            correction,
+            destroy,
+            buffer: vec![0.0; count as usize],
+            labels,
+            rate_hz: rate,
+            mm_per_unit,
+            _lib: lib,
+        })
+    }
+
+    /// The offset of the sender's clock to ours, s (waits up to `timeout_s`).
+    pub fn time_correction(&self, timeout_s: f64) -> Result<f64, LslError> {
+        let mut ec: c_int = 0;
+        // SAFETY: a live inlet.
+        let c = unsafe { (self.correction)(self.inlet, timeout_s, &mut ec) };
+        if ec != 0 {
+            return Err(LslError::Call(format!("lsl_time_correction: error {ec}")));
+        }
+        Ok(c)
+    }
+
+    /// The next sample, waiting up to `timeout_s`; `None` when none came. Times are the
+    /// sender's timestamps plus `offset_s`.
+    pub fn pull(
+        &mut self,
+        timeout_s: f64,
+        offset_s: f64,
+    ) -> Result<Option<MarkerSample>, LslError> {
+        let mut ec: c_int = 0;
+        // SAFETY: `buffer` has one value per channel; a live inlet.
+        let ts = unsafe {
+            (self.pull)(
+                self.inlet,
+                self.buffer.as_mut_ptr(),
+                self.buffer.len() as c_int,
+                timeout_s,
+                &mut ec,
+            )
+        };
+        match ec {
+            0 if ts != 0.0 => {}
+            0 | LSL_TIMEOUT => return Ok(None),
+            LSL_LOST => return Err(LslError::Call("the LSL stream was lost".into())),
+            e => return Err(LslError::Call(format!("lsl_pull_sample_f: error {e}"))),
+        }
+        let k = self.mm_per_unit;
+        let markers = self
+            .buffer
+            .chunks(3)
+            .map(|c| [c[0] * k, c[1] * k, c[2] * k])
+            .collect();
+        Ok(Some((ts + offset_s, markers)))
+    }
+}
+
+impl Drop for Inlet {
+    fn drop(&mut self) {
+        // SAFETY: destroyed once, before the library is unloaded.
+        unsafe { (self.destroy)(self.inlet) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ch(label: &str, unit: &str) -> (String, String, String) {
+        (label.into(), String::new(), unit.into())
+    }
+
+    #[test]
+    fn channel_labels_to_markers() {
+        let c = vec![
+            ch("RCAL_X", "mm"),
+            ch("RCAL_Y", "mm"),
+            ch("RCAL_Z", "mm"),
+            ch("L.Toe.Tip x", "mm"),
+            ch("L.Toe.Tip y", "mm"),
+            ch("L.Toe.Tip z", "mm"),
+        ];
+        assert_eq!(
+            markers_of(&c).unwrap(),
+            (vec!["RCAL".to_string(), "L.Toe.Tip".to_string()], 1.0)
+        );
+        let m = vec![ch("a_X", "meters"), ch("a_Y", "m"), ch("a_Z", "m")];
+        assert_eq!(markers_of(&m).unwrap().1, 1000.0);
+        for bad in [
+            vec![ch("a_X", ""), ch("a_Y", "")],
+            vec![ch("a_X", ""), ch("a_Z", ""), ch("a_Y", "")],
+            vec![ch("a_X", ""), ch("b_Y", ""), ch("a_Z", "")],
+            vec![ch("a", ""), ch("b", ""), ch("c", "")],
+            vec![ch("a_X", "ft"), ch("a_Y", "ft"), ch("a_Z", "ft")],
+        ] {
+            assert!(markers_of(&bad).is_err(), "{bad:?}");
+        }
+    }
+}

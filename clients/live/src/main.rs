@@ -2,8 +2,8 @@
 //! running footstrike daemon as it happens, each result printed as it comes.
 //!
 //! ```text
-//! footstrike-live TRIAL.toml --qtm HOST:PORT [--prefix P] [--json] [--http 127.0.0.1:PORT]
-//!     [--lsl-out NAME [--lsl-wait S]]
+//! footstrike-live TRIAL.toml (--qtm HOST:PORT | --lsl NAME) [--prefix P] [--json] [--kinematic]
+//!     [--http 127.0.0.1:PORT] [--lsl-out NAME [--lsl-wait S]]
 //! ```
 
 use std::path::PathBuf;
@@ -14,7 +14,7 @@ use clap::Parser;
 use footstrike_live::lsl::Outlet;
 use footstrike_live::page::Page;
 use footstrike_live::qtm::command::Version;
-use footstrike_live::session::{LiveOptions, Sinks, run_with};
+use footstrike_live::session::{LiveOptions, Sinks, run_lsl, run_with};
 use footstrike_msgs::ModelOptions;
 use footstrike_msgs::service::DEFAULT_PREFIX;
 use footstrike_replay::replay::Options;
@@ -30,8 +30,16 @@ struct Cli {
     /// recording's file names are not used; the static trial is).
     trial: PathBuf,
     /// QTM's real-time server, HOST:PORT (QTM's little-endian port is 22223).
+    #[arg(long, required_unless_present = "lsl", conflicts_with = "lsl")]
+    qtm: Option<String>,
+    /// Instead of QTM: the LSL markers stream of this name (the Qualisys LSL app's shape:
+    /// float32, one channel per marker axis, labels NAME_X/_Y/_Z); touchdowns by the
+    /// kinematic fallback.
     #[arg(long)]
-    qtm: String,
+    lsl: Option<String>,
+    /// Touchdowns from the markers even where the manifest has plates (plates not asked for).
+    #[arg(long)]
+    kinematic: bool,
     /// Service prefix of the daemon, as given to `footstrike serve --prefix`.
     #[arg(long, default_value = DEFAULT_PREFIX)]
     prefix: String,
@@ -86,7 +94,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let opts = (|| -> Result<LiveOptions, String> {
         Ok(LiveOptions {
-            qtm: cli.qtm.clone(),
+            qtm: cli.qtm.clone().unwrap_or_default(),
+            kinematic: cli.kinematic,
             version: Version::parse(&cli.qtm_version)
                 .ok_or_else(|| format!("--qtm-version {:?} is not MAJOR.MINOR", cli.qtm_version))?,
             connect_timeout: Duration::from_secs(5),
@@ -164,7 +173,10 @@ fn main() -> ExitCode {
         page: page.as_ref(),
         lsl: outlet.as_ref(),
     };
-    let result = run_with(&cli.trial, &opts, &mut out, sinks);
+    let result = match &cli.lsl {
+        Some(stream) => run_lsl(&cli.trial, stream, &opts, &mut out, sinks),
+        None => run_with(&cli.trial, &opts, &mut out, sinks),
+    };
     if outlet.is_some() {
         // The last samples on their way to the consumers before the outlet closes.
         std::thread::sleep(Duration::from_secs(1));

@@ -25,12 +25,14 @@ use footstrike_replay::report::{TABLE_HEADER, json_line, summary, table_row};
 use footstrike_replay::trial::Calibration;
 
 use crate::capture::CaptureError;
-use crate::lsl::Outlet;
+use crate::lsl::{Inlet, LslError, Outlet};
 use crate::online::Online;
 use crate::page::Page;
 use crate::qtm::client::{Message, QtmClient, QtmError};
 use crate::qtm::command::{Component, Version};
+use crate::qtm::data::DataFrame;
 use crate::qtm::packet::event;
+use crate::qtm::params::Parameters;
 
 /// How to run.
 #[derive(Debug, Clone)]
@@ -49,6 +51,9 @@ pub struct LiveOptions {
     pub history_s: f64,
     /// JSON lines instead of the table.
     pub json: bool,
+    /// Touchdowns from the markers (the kinematic fallback) even where the manifest has
+    /// plates; the plates are not asked for.
+    pub kinematic: bool,
     /// The daemon: prefix, readiness and result timeouts, model options.
     pub daemon: Options,
 }
@@ -86,6 +91,9 @@ pub enum LiveError {
     /// Writing the output.
     #[error("writing the output: {0}")]
     Output(#[from] io::Error),
+    /// The LSL stream.
+    #[error("LSL: {0}")]
+    Lsl(#[from] LslError),
 }
 
 /// What a run did.
@@ -227,13 +235,143 @@ pub fn run_with(
     r
 }
 
+/// The manifest; with `kinematic`, without its plates and with kinematic detection.
+fn load(path: &Path, kinematic: bool) -> Result<LoadedManifest, LiveError> {
+    let mut manifest = LoadedManifest::load(path)?;
+    if kinematic {
+        manifest.manifest.forces = None;
+        manifest.manifest.detection.method = Some(DetectionMethod::Kinematic);
+    }
+    Ok(manifest)
+}
+
+/// A live run from the LSL markers stream `stream` (the Qualisys LSL app's shape, see
+/// [`crate::lsl::Inlet`]) instead of QTM: touchdowns by the kinematic fallback, times on this
+/// machine's LSL clock (the sender's timestamps plus the clock offset liblsl measures). The
+/// run ends when no sample has come for `opts.reconnect` after the first one, or the stream
+/// is lost; each touchdown found is answered.
+pub fn run_lsl(
+    manifest: &Path,
+    stream: &str,
+    opts: &LiveOptions,
+    out: &mut dyn Write,
+    sinks: Sinks<'_>,
+) -> Result<LiveRun, LiveError> {
+    let r = run_lsl_inner(manifest, stream, opts, out, sinks);
+    if let Some(p) = sinks.page {
+        p.finish();
+    }
+    r
+}
+
+fn run_lsl_inner(
+    manifest: &Path,
+    stream: &str,
+    opts: &LiveOptions,
+    out: &mut dyn Write,
+    sinks: Sinks<'_>,
+) -> Result<LiveRun, LiveError> {
+    let manifest = load(manifest, true)?;
+    let calibration = Calibration::load(&manifest);
+    if let Some(p) = &calibration.static_problem {
+        eprintln!("footstrike-live: {p}");
+    }
+    let m = &manifest.manifest;
+    let mut daemon = opts.daemon.clone();
+    daemon.model = m.model.over(daemon.model);
+    let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
+    let mut inlet = Inlet::open(stream, opts.connect_timeout.as_secs_f64())?;
+    let params = Parameters {
+        frequency_hz: inlet.rate_hz,
+        axis_upwards: None,
+        labels: inlet.labels.clone(),
+        force_length_unit: "mm".into(),
+        plates: Vec::new(),
+    };
+    let mut on = Online::new(manifest.clone(), calibration, params, opts.history_s)?;
+    let mut o = Output {
+        out,
+        page: sinks.page,
+        lsl: sinks.lsl,
+        json: opts.json,
+        items: Vec::new(),
+        outcomes: Vec::new(),
+        windows: Vec::new(),
+    };
+    if !opts.json {
+        write!(
+            o.out,
+            "{}: live from LSL stream {stream:?}\n{TABLE_HEADER}",
+            m.name
+        )?;
+    }
+    let mut offset = inlet.time_correction(opts.connect_timeout.as_secs_f64())?;
+    let mut offset_at = Instant::now();
+    let mut last = Instant::now();
+    let mut frame = 0u32;
+    let why_end = loop {
+        let wait = if publisher.pending() > 0 { 50e-6 } else { 0.02 };
+        match inlet.pull(wait, offset) {
+            Ok(Some((t, markers))) => {
+                frame += 1;
+                last = Instant::now();
+                let f = DataFrame {
+                    timestamp_us: (t * 1e6).round() as i64,
+                    frame,
+                    markers: Some(markers),
+                    forces: None,
+                };
+                match on.push(&f) {
+                    Ok(new) => o.found(&mut publisher, new, on.take_windows())?,
+                    Err(e) => eprintln!("footstrike-live: sample {frame} skipped: {e}"),
+                }
+            }
+            Ok(None) => {
+                if last.elapsed() >= opts.reconnect {
+                    break format!("no sample for {} s", opts.reconnect.as_secs_f64());
+                }
+            }
+            Err(e) => break e.to_string(),
+        }
+        if offset_at.elapsed() >= Duration::from_secs(5) {
+            if let Ok(c) = inlet.time_correction(0.0) {
+                offset = c;
+            }
+            offset_at = Instant::now();
+        }
+        let done = publisher.poll()?;
+        o.record(done)?;
+    };
+    eprintln!("footstrike-live: the LSL stream ended ({why_end})");
+    let new = on.finish();
+    o.found(&mut publisher, new, on.take_windows())?;
+    let done = publisher.finish()?;
+    o.record(done)?;
+    let mut run = LiveRun {
+        captures: on.captures,
+        stopped: true,
+        ..LiveRun::default()
+    };
+    run.items = o.items;
+    run.windows = o.windows;
+    run.outcomes = o
+        .outcomes
+        .into_iter()
+        .map(|x| x.unwrap_or_else(|| Outcome::Error("no outcome".into())))
+        .collect();
+    if !opts.json {
+        write!(o.out, "{}", summary(&run.items, &run.outcomes))?;
+    }
+    Ok(run)
+}
+
 fn run_inner(
     manifest: &Path,
     opts: &LiveOptions,
     out: &mut dyn Write,
     sinks: Sinks<'_>,
 ) -> Result<LiveRun, LiveError> {
-    let manifest = LoadedManifest::load(manifest)?;
+    let manifest = load(manifest, opts.kinematic)?;
     let calibration = Calibration::load(&manifest);
     if let Some(p) = &calibration.static_problem {
         eprintln!("footstrike-live: {p}");

@@ -118,6 +118,7 @@ pub fn options(addr: &str, prefix: &str) -> LiveOptions {
         stall: Some(Duration::from_secs(60)),
         history_s: 10.0,
         json: false,
+        kinematic: false,
         daemon: Options {
             prefix: prefix.to_owned(),
             speed: 0.0,
