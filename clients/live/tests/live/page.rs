@@ -2,7 +2,8 @@
 //! server playing a trial at its recorded timing; headless Chromium (Debian's package) opens
 //! the page while the stream plays, and the DOM it built holds one row per touchdown, each
 //! the step the replay finds, and the chart's points. The page itself loads nothing from
-//! elsewhere; the HTTP side answers what it does not serve with 404.
+//! elsewhere; the HTTP side answers what it does not serve with 404. The event stream, read
+//! raw: a browser that connects late gets every step so far, then the end.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
@@ -175,4 +176,41 @@ fn the_live_page_shows_the_steps_in_headless_chromium() {
         reference.len(),
         "one chart point per step"
     );
+}
+
+#[test]
+fn the_event_stream_replays_the_steps_to_a_late_browser_and_ends() {
+    use footstrike_live::page::Page;
+    let page = Page::start("127.0.0.1:0", "a <trial> & more").unwrap();
+    let addr = page.addr().to_string();
+    let (status, html) = get(&addr, "/");
+    assert!(status.contains("200"), "{status}");
+    assert!(html.contains("<title>a &lt;trial&gt; &amp; more: footstrike live</title>"));
+    for k in 0..3 {
+        page.push(format!("{{\"id\":{k}}}"));
+    }
+    page.finish();
+    let (status, body) = get(&addr, "/events");
+    assert!(status.contains("200"), "{status}");
+    let data: Vec<&str> = body
+        .lines()
+        .filter(|l| l.starts_with("data: {\"id\""))
+        .collect();
+    assert_eq!(
+        data,
+        ["data: {\"id\":0}", "data: {\"id\":1}", "data: {\"id\":2}"]
+    );
+    assert!(
+        body.contains("id: 2\n") && body.ends_with("event: end\ndata: {}\n\n"),
+        "{body:?}"
+    );
+    assert!(get(&addr, "/events/x").0.contains("404"));
+    // A request head over 8 KiB is dropped, and the page is still served after it.
+    let mut s = TcpStream::connect(&addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let _ = write!(s, "GET / HTTP/1.1\r\nX: {}\r\n\r\n", "a".repeat(9000));
+    let mut rest = String::new();
+    let _ = s.read_to_string(&mut rest);
+    assert!(rest.is_empty(), "{rest}");
+    assert!(get(&addr, "/").0.contains("200"));
 }
