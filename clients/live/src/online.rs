@@ -6,8 +6,10 @@
 //! first `cop_window_s` after the force reaches `cop_min_force_bw`, which the replay looks for
 //! within 0.05 s of the onset, plus one marker frame to interpolate heel and toe at each centre
 //! of pressure sample), then it is built by the replay's own code ([`item_of`], [`estimate`])
-//! over a window of the capture: the last `history_s` seconds before the touchdown up to the
-//! last frame received. The velocity fit uses frames before contact only, as in the replay.
+//! over a short window of the capture (`window_s + max_interpolation_s + 0.3 s` before the
+//! touchdown up to the last frame received), its `y_A` taken above the toe's floor level of
+//! the last `history_s` seconds (heel and toe tracks only, see [`Online`]'s `build`). The
+//! velocity fit uses frames before contact only, as in the replay.
 //!
 //! **Kinematic fallback** (no plates): every 0.1 s of capture, the replay's
 //! [`from_kinematics`] over the same window; a touchdown is taken once its contact has lasted
@@ -45,6 +47,9 @@ const KINEMATIC_CHECK_S: f64 = 0.1;
 const KINEMATIC_SETTLE_S: f64 = 1.0;
 /// The replay looks this long after the onset for the strike index's first loaded sample.
 const COP_SEARCH_S: f64 = 0.05;
+/// Seconds of capture before a plate touchdown, beyond the velocity fit's window and the
+/// longest gap interpolated, that its state's trial is built over.
+const STATE_MARGIN_S: f64 = 0.3;
 
 #[derive(Debug, Clone, Copy)]
 struct Pending {
@@ -56,6 +61,10 @@ struct Pending {
 /// The online touchdown finder of one trial's live capture.
 pub struct Online {
     manifest: LoadedManifest,
+    /// The manifest with the ankle, knee and hip landmarks replaced by the heel's and only the
+    /// gap-filling clusters that hold a heel or toe marker: what the floor levels need (heel
+    /// and toe tracks), without the rigid fits of the joint centres.
+    floors: LoadedManifest,
     calibration: Calibration,
     params: Parameters,
     capture: Capture,
@@ -85,7 +94,28 @@ impl Online {
         let capture = Capture::new(&params, &manifest.manifest)?;
         let method = manifest.manifest.detection_method();
         let n = capture.plates.len();
+        let mut floors = manifest.clone();
+        let mut feet: Vec<String> = Vec::new();
+        for side in [
+            &mut floors.manifest.landmarks.left,
+            &mut floors.manifest.landmarks.right,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            side.ankle = side.heel.clone();
+            side.knee = side.heel.clone();
+            side.hip = side.heel.clone();
+            feet.extend(footstrike_replay::trial::side_marker_names(side));
+        }
+        // Gap filling of the markers the heel and toe do not use cannot change them.
+        floors
+            .manifest
+            .gaps
+            .clusters
+            .retain(|c| c.iter().any(|n| feet.contains(n)));
         Ok(Online {
+            floors,
             detectors: vec![ContactDetector::new(&manifest.manifest.detection); n],
             fed: vec![0; n],
             manifest,
@@ -233,7 +263,15 @@ impl Online {
             .map_err(|e| e.to_string())
     }
 
-    fn numbered(&mut self, trial: &Trial, td: &Touchdown, first: usize) -> Option<Item> {
+    /// The item of `td` in `trial` (the capture from frame `first` on), numbered; the floor
+    /// levels' window starts at frame `floor_first`.
+    fn numbered(
+        &mut self,
+        trial: &Trial,
+        td: &Touchdown,
+        first: usize,
+        floor_first: usize,
+    ) -> Option<Item> {
         if !self
             .rule
             .keep(td, self.manifest.manifest.detection.min_interval_s)
@@ -242,7 +280,8 @@ impl Online {
         }
         let mut item = item_of(trial, self.next_id, td, None);
         self.next_id += 1;
-        self.windows.push(first..first + trial.markers.times.len());
+        self.windows
+            .push(floor_first..first + trial.markers.times.len());
         for f in &mut item.filled {
             f.first_frame += first;
             f.last_frame += first;
@@ -267,14 +306,35 @@ impl Online {
         }
     }
 
+    /// A plate touchdown's item. Two windows of the capture: the floor levels (which foot a
+    /// plate under both feet carries, the toe's floor of `y_A`) over the last `history_s`,
+    /// from the heel and toe tracks only; the state over the last
+    /// `window_s + max_interpolation_s + STATE_MARGIN_S` by the replay's own code, its `y_A`
+    /// then taken above the long window's floor instead of the short one's (the fit is
+    /// linear in the heights: the same as building the state over the long window).
     fn build(&mut self, p: Pending) -> Option<Item> {
         let first = self.window_start(p.time_s);
-        let (trial, starts) = match self.window_trial(first) {
+        let floors = {
+            let (markers, plates, _) = self.capture.window(first);
+            match Trial::from_parts(self.floors.clone(), markers, plates, &self.calibration) {
+                Ok(t) => t,
+                Err(e) => return Some(self.failed(p.time_s, Foot::Unknown, e.to_string())),
+            }
+        };
+        let m = &self.manifest.manifest;
+        let short_s = m.state.window_s + m.gaps.max_interpolation_s + STATE_MARGIN_S;
+        let short = self
+            .capture
+            .markers
+            .times
+            .partition_point(|&x| x < p.time_s - short_s.min(self.history_s))
+            .max(first);
+        let (trial, starts) = match self.window_trial(short) {
             Ok(t) => t,
             Err(e) => return Some(self.failed(p.time_s, Foot::Unknown, e)),
         };
         let d = &self.manifest.manifest.detection;
-        let foot = LowestHeights::new(&trial).foot_at(trial.plates[p.plate].foot, p.time_s, d);
+        let foot = LowestHeights::new(&floors).foot_at(trial.plates[p.plate].foot, p.time_s, d);
         let td = Touchdown {
             time_s: p.time_s,
             foot,
@@ -284,7 +344,15 @@ impl Online {
                 sample: p.onset - starts[p.plate],
             },
         };
-        self.numbered(&trial, &td, first)
+        let mut item = self.numbered(&trial, &td, short, first)?;
+        if let (Ok(s), Some(a), Some(b)) = (
+            item.state.as_mut(),
+            toe_floor(&trial, foot),
+            toe_floor(&floors, foot),
+        ) {
+            s.q[1] += a - b;
+        }
+        Some(item)
     }
 
     fn kinematic(&mut self, at_end: bool) -> Vec<Item> {
@@ -310,9 +378,27 @@ impl Online {
             let arrived = now >= td.time_s + lag;
             if td.time_s > self.emitted_s && settled && (at_end || (long_enough && arrived)) {
                 self.emitted_s = td.time_s;
-                out.extend(self.numbered(&trial, &td, first));
+                out.extend(self.numbered(&trial, &td, first, first));
             }
         }
         out
     }
+}
+
+/// The toe's floor level of `foot` in `trial`: the 2nd percentile of its height, as the
+/// replay's state takes it (`state::estimate`).
+fn toe_floor(trial: &Trial, foot: Foot) -> Option<f64> {
+    let up = trial.plane.up;
+    let mut v: Vec<f64> = trial
+        .leg(foot)?
+        .toe
+        .iter()
+        .flatten()
+        .map(|p| p.dot(&up))
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[((v.len() - 1) as f64 * 0.02).round() as usize])
 }
