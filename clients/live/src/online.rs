@@ -11,7 +11,7 @@
 //! the last `history_s` seconds (heel and toe tracks only, see [`Online`]'s `build`). The
 //! velocity fit uses frames before contact only, as in the replay.
 //!
-//! **Kinematic fallback** (no plates): every 0.1 s of capture, the replay's
+//! **Kinematic fallback** (no plates): every 0.1 s of capture (counted in frames), the replay's
 //! [`from_kinematics`] over the same window; a touchdown is taken once its contact has lasted
 //! `min_contact_s` (or ended) and its window has arrived, and at least 1 s after the window's
 //! start (so that the foot has been seen in the air before it).
@@ -42,6 +42,8 @@ use crate::qtm::data::DataFrame;
 use crate::qtm::params::Parameters;
 
 /// Seconds between two kinematic checks.
+/// (Counted in frames, `round(0.1 s x rate)`, so that the checks fall on the same frames
+/// whatever the clock's origin and its rounding.)
 const KINEMATIC_CHECK_S: f64 = 0.1;
 /// How far into a window a kinematic touchdown must be.
 const KINEMATIC_SETTLE_S: f64 = 1.0;
@@ -75,7 +77,8 @@ pub struct Online {
     next_id: u64,
     history_s: f64,
     method: DetectionMethod,
-    checked_s: f64,
+    /// Frames since the last kinematic check (`usize::MAX`: none yet).
+    since_check: usize,
     emitted_s: f64,
     windows: Vec<Range<usize>>,
     /// Captures started (a restart of frame numbers begins a new one).
@@ -127,7 +130,7 @@ impl Online {
             next_id: 0,
             history_s,
             method,
-            checked_s: f64::NEG_INFINITY,
+            since_check: usize::MAX,
             emitted_s: f64::NEG_INFINITY,
             windows: Vec::new(),
             captures: 1,
@@ -165,7 +168,7 @@ impl Online {
             self.detectors = vec![ContactDetector::new(d); self.capture.plates.len()];
             self.fed = vec![0; self.capture.plates.len()];
             self.rule = MinInterval::default();
-            self.checked_s = f64::NEG_INFINITY;
+            self.since_check = usize::MAX;
             self.emitted_s = f64::NEG_INFINITY;
             self.captures += 1;
         }
@@ -176,9 +179,12 @@ impl Online {
                 out.extend(self.ready(false));
             }
             DetectionMethod::Kinematic => {
-                let now = self.capture.marker_time().unwrap_or(0.0);
-                if now - self.checked_s >= KINEMATIC_CHECK_S {
-                    self.checked_s = now;
+                let every = (KINEMATIC_CHECK_S * self.params.frequency_hz)
+                    .round()
+                    .max(1.0) as usize;
+                self.since_check = self.since_check.saturating_add(1);
+                if self.since_check >= every {
+                    self.since_check = 0;
                     out.extend(self.kinematic(false));
                 }
             }
