@@ -23,9 +23,10 @@
 //! ## How
 //!
 //! The touchdowns go through in chunks of four, one `f64` lane each: the three `sin_cos` of
-//! each touchdown ([`crate::trig`], the same calls as [`evaluate`]'s), then eq. (2), (4) and the
-//! contact-point elimination of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur
-//! complement `S = A^-1`, `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
+//! each touchdown in lanes ([`crate::trig`]'s four-lane form: the operations of the scalar
+//! `sin_cos` that [`evaluate`] calls), then eq. (2), (4) and the contact-point elimination
+//! of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur complement `S = A^-1`,
+//! `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
 //! `qdot+ = qdot- - Phi^+ g`, `T_c`, `T+`, `M_e = Phi^T S Phi` and `mu_c` (eq. 6-13), each
 //! lane with the very operations, in the very order, that
 //! [`ImpactMap::new`](crate::ImpactMap::new) and [`evaluate`] perform on `f64` (including
@@ -50,7 +51,7 @@ use crate::impact::{ImpactReport, Touchdown, evaluate};
 use crate::lanes::{F64x4, LANES, Mask4};
 use crate::mass_matrix::Coefficients;
 use crate::options::ImpactOptions;
-use crate::trig::sin_cos;
+use crate::trig::sin_cos_x4;
 
 /// Evaluates touchdowns `0..n` of the paper's model: `result(i, evaluate(body,
 /// &touchdown(i)))` for every `i`, computed four at a time.
@@ -334,24 +335,11 @@ impl Chunk {
             ok = ok & gather(tds, |td| td.q[j]).is_finite() & v.is_finite();
         }
 
-        // trig::sin_cos of alpha, beta, gamma, as mass_matrix and constraint_jacobian call it.
-        let mut sc = [[0.0; LANES]; 6];
-        for (l, td) in tds.iter().enumerate() {
-            for a in 0..3 {
-                let (sin, cos) = sin_cos(td.q[2 + a]);
-                sc[2 * a][l] = sin;
-                sc[2 * a + 1][l] = cos;
-            }
-        }
-        // (Not `sc.map(F64x4)`: `array::map` is not always inlined.)
-        let [s_a, c_a, s_b, c_b, s_g, c_g] = [
-            F64x4(sc[0]),
-            F64x4(sc[1]),
-            F64x4(sc[2]),
-            F64x4(sc[3]),
-            F64x4(sc[4]),
-            F64x4(sc[5]),
-        ];
+        // trig::sin_cos of alpha, beta, gamma, as mass_matrix and constraint_jacobian call it,
+        // in lanes.
+        let (s_a, c_a) = sin_cos_x4(gather(tds, |td| td.q[2]));
+        let (s_b, c_b) = sin_cos_x4(gather(tds, |td| td.q[3]));
+        let (s_g, c_g) = sin_cos_x4(gather(tds, |td| td.q[4]));
 
         // mass_matrix (eq. 2).
         let s_ab = s_a * c_b + c_a * s_b;

@@ -155,8 +155,7 @@ impl ImpactMap {
     /// or `A` (through `S = A^-1`) is not numerically positive definite.
     #[inline]
     pub fn new(body: &Body, q: &Vector5<f64>, strike_index: f64) -> Result<Self, TouchdownError> {
-        // One sin_cos per angle: the optimiser cannot merge two calls of the C library's
-        // `sincos` as it merges `f64::sin_cos`.
+        // One sin_cos per angle, shared by M and Phi.
         let angles = angle_sin_cos(q);
         let m = mass_matrix_at(body, &angles);
         let phi = constraint_jacobian_at(body, angles[0], strike_index);

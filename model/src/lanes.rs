@@ -1,13 +1,13 @@
 //! Four `f64` lanes: the arithmetic of four touchdowns at once for [`crate::batch`].
 //!
 //! Every operation acts on each lane on its own with the IEEE 754 operation of the scalar
-//! code (`+ - * /`, negation, `abs`, comparisons, selection): a lane's result is bit for bit
-//! what the same expression gives on `f64`. Nothing is fused (Rust never contracts `a * b + c`
+//! code (`+ - * /`, negation, `abs`, comparisons, bit tests, selection): a lane's result is
+//! bit for bit what the same expression gives on `f64`. Nothing is fused (Rust never contracts `a * b + c`
 //! into a fused multiply-add, and no operation here asks for one) or reassociated. The lanes
 //! are a plain array, which LLVM compiles to SSE2 pairs, or to one AVX2 register where the
 //! caller is compiled with AVX2 (see [`crate::batch`]).
 
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
+use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
 /// Number of lanes.
 pub const LANES: usize = 4;
@@ -90,6 +90,15 @@ impl F64x4 {
         self.abs().lt(F64x4::splat(f64::INFINITY))
     }
 
+    /// Per lane: whether `x.to_bits() & bit` is nonzero (for a bit of an integer held in the
+    /// significand, as [`crate::trig`] holds the quadrant).
+    #[inline(always)]
+    pub fn bit_set(self, bit: u64) -> Mask4 {
+        let a = self.0;
+        let test = |x: f64| if x.to_bits() & bit != 0 { u64::MAX } else { 0 };
+        Mask4([test(a[0]), test(a[1]), test(a[2]), test(a[3])])
+    }
+
     /// `if mask { a } else { b }` per lane.
     #[inline(always)]
     pub fn select(mask: Mask4, a: Self, b: Self) -> Self {
@@ -110,6 +119,13 @@ impl Mask4 {
     pub fn lane(self, l: usize) -> bool {
         self.0[l] != 0
     }
+
+    /// Whether every lane is true.
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        let m = self.0;
+        (m[0] & m[1] & m[2] & m[3]) != 0
+    }
 }
 
 impl BitAnd for Mask4 {
@@ -127,6 +143,15 @@ impl BitOr for Mask4 {
     fn bitor(self, other: Mask4) -> Mask4 {
         let (a, b) = (self.0, other.0);
         Mask4([a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]])
+    }
+}
+
+impl BitXor for Mask4 {
+    type Output = Mask4;
+    #[inline(always)]
+    fn bitxor(self, other: Mask4) -> Mask4 {
+        let (a, b) = (self.0, other.0);
+        Mask4([a[0] ^ b[0], a[1] ^ b[1], a[2] ^ b[2], a[3] ^ b[3]])
     }
 }
 

@@ -1,19 +1,258 @@
 //! Sine and cosine of one angle together: the only trigonometry of the mass matrix (eq. 2) and
 //! the contact Jacobian (eq. 4).
 //!
-//! On Linux with glibc, [`sin_cos`] is one call of the C library's `sincos`, which computes
-//! both from one argument reduction; elsewhere it is [`f64::sin_cos`]. Either way its values
-//! are those of [`f64::sin`] and [`f64::cos`] bit for bit: glibc builds `sin`, `cos` and
-//! `sincos` from the same routines, and `model/tests/model/trig.rs` checks the identity over
-//! millions of angles (the model's range, up to `|x| = 1e6`, near multiples of `pi/2`,
-//! subnormals, `-0.0`, NaN and the infinities). An optimised build already turns a pair
-//! `x.sin()`, `x.cos()` into `sincos`; calling it explicitly makes every build (unoptimised
-//! ones too) and every caller, the scalar [`crate::evaluate`] and the batched
-//! [`crate::evaluate_each`], take the same path.
+//! [`sin_cos`] on one `f64` and its four-lane form for [`crate::batch`] are one generic
+//! function (`kernel`), instantiated for `f64` and for four lanes (the batch's `F64x4`): the
+//! same IEEE 754 operations (plain `+ - *`, no fused multiply-add, no reassociation) in the
+//! same order, so a lane's result is the scalar one bit for bit by construction.
+//! `model/tests/model/trig.rs` checks it anyway, and the batch tests check the whole model
+//! through both paths.
+//!
+//! ## The maths
+//!
+//! For `2^-27 <= |x| <= 2^17` (the model's angles lie within `|x| <= 2 pi`):
+//!
+//! * **Reduction** (Cody & Waite). `k = round(x 2/pi)` (by adding and subtracting
+//!   `1.5 * 2^52`, which also leaves `k mod 4` in the low bits of the significand), then
+//!   `r = x - k pi/2` with `pi/2 = P1 + P2 + P3`: `P1` and `P2` have 36 significant bits, so
+//!   that `k P1` and `k P2` are exact for `|k| < 2^17`, and `P3` is the rest rounded to 53 bits
+//!   (`|pi/2 - P1 - P2 - P3| < 5.3e-40`). `x - k P1` is exact (Sterbenz: `x` and `k P1` are
+//!   within a factor 2 of each other, or `k = 0`); its difference with `k P2` is computed
+//!   exactly as a sum of two doubles (Knuth's two-sum), and `k P3` is subtracted from the low
+//!   part. The reduced angle is the double-double `r = hi + lo`, `|lo| <= ulp(hi)/2`,
+//!   `|hi| <= pi/4` (plus a few ulps where `x 2/pi` rounds across a half-integer). Its relative
+//!   error is below `2^-60` over every double in the range: the doubles nearest to `k pi/2`
+//!   come within `6.2e-19` of it (`x = 45.553093477052`, `k = 29`), and the error, at most
+//!   `|k| 5.3e-40 + 2^-53 |k P3|` plus the roundings of the low part, is at most `2^-60.9`
+//!   times `|r|` for every `k` of the range (computed for each `k` with 80-digit arithmetic).
+//! * **Polynomials** on `|r| <= pi/4`, in `z = hi^2`: `sin r = hi + hi^3 S(z) + lo (1 - z/2)`
+//!   and `cos r = 1 - z/2 + z^2 C(z) - hi lo`, with `S` and `C` of degree 5, minimax (Remez
+//!   exchange, relative error, each coefficient refitted after rounding the previous ones to
+//!   `f64`): `|hi + hi^3 S(z) - sin hi| <= 2^-57.9 |sin hi|` and
+//!   `|1 - z/2 + z^2 C(z) - cos hi| <= 2^-63.9 cos hi`. `1 - z/2` is summed with its rounding
+//!   error (`(1 - w) - z/2` is exact for `w = 1 - z/2 >= 1/2`).
+//! * **Quadrant**: with `n = k mod 4`, `(sin x, cos x)` is `(s, c)`, `(c, -s)`, `(-s, -c)` or
+//!   `(-c, s)` for `n = 0, 1, 2, 3`, chosen per lane by masks.
+//! * `|x| < 2^-27`: `(x, 1)`, the correctly rounded values (`|x|^3/6 < ulp(x)/2`,
+//!   `x^2/2 < 2^-54`); this keeps the sign of `-0.0`.
+//! * Everything else (`|x| > 2^17`, the infinities, NaN) goes to the C library: glibc's `sincos`
+//!   on Linux with glibc, [`f64::sin_cos`] elsewhere; the lanes hand such a lane to the scalar
+//!   function.
+//!
+//! ## What holds
+//!
+//! Measured against glibc's `sin` and `cos` over about fifteen million angles by
+//! `model/tests/model/trig.rs` (`cargo test --release -p footstrike-model --test model trig --
+//! --nocapture` prints the largest distance and the counts): the model's range `|x| <= 2 pi`
+//! densely, `|x| <= 2^17` uniformly, the 24 doubles either side of every multiple of `pi/2` up
+//! to `2^17` (where the reduction cancels most), tiny and subnormal angles, the bounds `2^-27`
+//! and `2^17`, `+-0`, the infinities and NaN. Every sine and cosine is within 1 ulp of glibc's
+//! (distance of the bit patterns as ordered integers; about 1.3% of the sines and of the
+//! cosines differ from glibc's, by that 1 ulp), and the four-lane form, on the portable code
+//! path and on AVX2, equals [`sin_cos`] bit for bit on all of them. `sin(-0.0)` is `-0.0`.
 
-/// `(sin x, cos x)`, bit-identical to `(x.sin(), x.cos())`.
+use std::ops::{Add, BitXor, Mul, Neg, Sub};
+
+use crate::batch::CodePath;
+use crate::lanes::{F64x4, LANES, Mask4};
+
+/// `(sin x, cos x)`, within 1 ulp of glibc's `sin` and `cos` (see the module documentation);
+/// `(x, 1.0)` for `|x| < 2^-27`, the C library's values for `|x| > 2^17`, infinities and NaN.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= BOUND { kernel(x) } else { libm(x) }
+}
+
+/// [`sin_cos`] of four angles at once, lane by lane bit for bit [`sin_cos`].
+#[inline(always)]
+pub(crate) fn sin_cos_x4(x: F64x4) -> (F64x4, F64x4) {
+    let (mut s, mut c) = kernel(x);
+    if !x.abs().le(F64x4::splat(BOUND)).all() {
+        out_of_range(x, &mut s, &mut c);
+    }
+    (s, c)
+}
+
+/// The lanes whose angle is outside the kernel's range, from the C library as in [`sin_cos`].
+#[cold]
+#[inline(never)]
+fn out_of_range(x: F64x4, s: &mut F64x4, c: &mut F64x4) {
+    for (l, &xl) in x.0.iter().enumerate() {
+        if xl.abs() <= BOUND {
+            continue;
+        }
+        (s.0[l], c.0[l]) = libm(xl);
+    }
+}
+
+/// The four-lane form on a chosen code path, for the tests: `[(sin, cos); 4]`.
+#[doc(hidden)]
+pub fn sin_cos_lanes_via(path: CodePath, x: [f64; LANES]) -> [(f64, f64); LANES] {
+    #[cfg(target_arch = "x86_64")]
+    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (just checked).
+        return unsafe { lanes_avx2(x) };
+    }
+    let _ = path;
+    lanes(x)
+}
+
+#[inline(always)]
+fn lanes(x: [f64; LANES]) -> [(f64, f64); LANES] {
+    let (s, c) = sin_cos_x4(F64x4(x));
+    [
+        (s.0[0], c.0[0]),
+        (s.0[1], c.0[1]),
+        (s.0[2], c.0[2]),
+        (s.0[3], c.0[3]),
+    ]
+}
+
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn lanes_avx2(x: [f64; LANES]) -> [(f64, f64); LANES] {
+    lanes(x)
+}
+
+/// Largest `|x|` of the kernel: `|k| <= 2^17 2/pi + 1 < 2^17` keeps `k P1`, `k P2` exact.
+const BOUND: f64 = 131_072.0;
+/// Below this, `(x, 1.0)`.
+const TINY: f64 = 7.450_580_596_923_828e-9; // 2^-27
+/// `1.5 * 2^52`: `(y + SHIFT) - SHIFT` is `y` rounded to the nearest integer for `|y| < 2^51`.
+const SHIFT: f64 = 6_755_399_441_055_744.0;
+/// `2/pi` rounded to `f64`.
+const TWO_OVER_PI: f64 = f64::from_bits(0x3fe4_5f30_6dc9_c883);
+/// `pi/2` truncated to 36 significant bits, `1.5707963267923333`.
+const P1: f64 = f64::from_bits(0x3ff9_21fb_5444_0000);
+/// `pi/2 - P1` truncated to 36 significant bits, `2.5633441515839558e-12`.
+const P2: f64 = f64::from_bits(0x3d86_8c23_4c4c_0000);
+/// `pi/2 - P1 - P2` rounded to `f64`, `1.0562999066987428e-23`.
+const P3: f64 = f64::from_bits(0x3b29_8a2e_0370_7345);
+/// `S(z) = S0 + S1 z + ... + S5 z^5`, `sin r ~ r + r^3 S(r^2)` on `|r| <= pi/4`.
+const S: [f64; 6] = [
+    f64::from_bits(0xbfc5_5555_5555_5548), // -0.1666666666666663
+    f64::from_bits(0x3f81_1111_1110_f730), // 0.00833333333332184
+    f64::from_bits(0xbf2a_01a0_19be_9217), // -0.00019841269829358528
+    f64::from_bits(0x3ec7_1de3_5552_b526), // 2.755731353851421e-06
+    f64::from_bits(0xbe5a_e5e4_b83e_3879), // -2.5050734389245277e-08
+    f64::from_bits(0x3de5_d8b5_5940_e6c9), // 1.589543328791097e-10
+];
+/// `C(z) = C0 + C1 z + ... + C5 z^5`, `cos r ~ 1 - r^2/2 + r^4 C(r^2)` on `|r| <= pi/4`.
+const C: [f64; 6] = [
+    f64::from_bits(0x3fa5_5555_5555_554b), // 0.041666666666666595
+    f64::from_bits(0xbf56_c16c_16c1_5013), // -0.0013888888888873338
+    f64::from_bits(0x3efa_01a0_19c8_ed07), // 2.480158728899748e-05
+    f64::from_bits(0xbe92_7e4f_7f14_10db), // -2.755731421529914e-07
+    f64::from_bits(0x3e21_ee9d_b8e2_ef60), // 2.0875705115002216e-09
+    f64::from_bits(0xbda8_fa65_e911_bece), // -1.1358732776766011e-11
+];
+
+/// What [`kernel`] needs of a number type: `f64`, or [`F64x4`] lane by lane with the same
+/// operations.
+trait Real:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+{
+    type Mask: Copy + BitXor<Output = Self::Mask>;
+    fn splat(x: f64) -> Self;
+    fn abs(self) -> Self;
+    fn lt(self, other: Self) -> Self::Mask;
+    fn bit_set(self, bit: u64) -> Self::Mask;
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> bool {
+        self < other
+    }
+    #[inline(always)]
+    fn bit_set(self, bit: u64) -> bool {
+        self.to_bits() & bit != 0
+    }
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
+    }
+}
+
+impl Real for F64x4 {
+    type Mask = Mask4;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        F64x4::splat(x)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F64x4::abs(self)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> Mask4 {
+        F64x4::lt(self, other)
+    }
+    #[inline(always)]
+    fn bit_set(self, bit: u64) -> Mask4 {
+        F64x4::bit_set(self, bit)
+    }
+    #[inline(always)]
+    fn select(mask: Mask4, a: Self, b: Self) -> Self {
+        F64x4::select(mask, a, b)
+    }
+}
+
+/// `(sin x, cos x)` for `|x| <= BOUND` (meaningless values beyond, NaN included; the callers
+/// replace them): the reduction, the polynomials and the quadrant of the module documentation.
+#[inline(always)]
+fn kernel<V: Real>(x: V) -> (V, V) {
+    let c = V::splat;
+    // k = round(x 2/pi); t keeps k mod 4 in its lowest significand bits.
+    let t = x * c(TWO_OVER_PI) + c(SHIFT);
+    let k = t - c(SHIFT);
+    // x - k pi/2 = hi + lo.
+    let r = x - k * c(P1);
+    let w = k * c(P2);
+    let a = r - w;
+    let b = a - r;
+    let a_err = (r - (a - b)) - (w + b);
+    let tail = a_err - k * c(P3);
+    let hi = a + tail;
+    let lo = (a - hi) + tail;
+
+    let z = hi * hi;
+    let half_z = c(0.5) * z;
+    // sin: hi + hi^3 S(z) + lo (1 - z/2).
+    let ps = c(S[0]) + z * (c(S[1]) + z * (c(S[2]) + z * (c(S[3]) + z * (c(S[4]) + z * c(S[5])))));
+    let sin_r = hi + (lo + (z * hi * ps - half_z * lo));
+    // cos: (1 - z/2) + z^2 C(z) - hi lo, 1 - z/2 with its rounding error.
+    let pc = c(C[0]) + z * (c(C[1]) + z * (c(C[2]) + z * (c(C[3]) + z * (c(C[4]) + z * c(C[5])))));
+    let one_minus = c(1.0) - half_z;
+    let cos_r = one_minus + (((c(1.0) - one_minus) - half_z) + (z * z * pc - hi * lo));
+
+    // Quadrant n = k mod 4: (s, c), (c, -s), (-s, -c), (-c, s).
+    let odd = t.bit_set(1);
+    let second = t.bit_set(2);
+    let s1 = V::select(odd, cos_r, sin_r);
+    let c1 = V::select(odd, sin_r, cos_r);
+    let sin = V::select(second, -s1, s1);
+    let cos = V::select(odd ^ second, -c1, c1);
+
+    let tiny = x.abs().lt(c(TINY));
+    (V::select(tiny, x, sin), V::select(tiny, c(1.0), cos))
+}
+
+/// The C library's sine and cosine, for the angles outside the kernel's range.
+#[inline(never)]
+fn libm(x: f64) -> (f64, f64) {
     imp::sin_cos(x)
 }
 
