@@ -22,9 +22,11 @@
 //!   part. The reduced angle is the double-double `r = hi + lo`, `|lo| <= ulp(hi)/2`,
 //!   `|hi| <= pi/4` (plus a few ulps where `x 2/pi` rounds across a half-integer). Its relative
 //!   error is below `2^-60` over every double in the range: the doubles nearest to `k pi/2`
-//!   come within `6.2e-19` of it (`x = 45.553093477052`, `k = 29`), and the error, at most
-//!   `|k| 5.3e-40 + 2^-53 |k P3|` plus the roundings of the low part, is at most `2^-60.9`
-//!   times `|r|` for every `k` of the range (computed for each `k` with 80-digit arithmetic).
+//!   come within `6.2e-19` of it (`x = 45.553093477052`, `k = 29`); the error's main terms,
+//!   `|k| 5.3e-40` (the truncated `pi/2`) and `2^-53 |k P3|` (the rounding of `k P3`), add up
+//!   to at most `2^-60.9 |r|` for the double nearest to `k pi/2`, for every `k` of the range
+//!   (computed for each `k` with 80-digit arithmetic), and the other roundings of the low part
+//!   are of order `2^-53 |lo| <= 2^-106 |hi|`.
 //! * **Polynomials** on `|r| <= pi/4`, in `z = hi^2`: `sin r = hi + hi^3 S(z) + lo (1 - z/2)`
 //!   and `cos r = 1 - z/2 + z^2 C(z) - hi lo`, with `S` and `C` of degree 5, minimax (Remez
 //!   exchange, relative error, each coefficient refitted after rounding the previous ones to
