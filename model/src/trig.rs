@@ -52,6 +52,11 @@
 //! (distance of the bit patterns as ordered integers; about 1.3% of the sines and of the
 //! cosines differ from glibc's, by that 1 ulp), and the four-lane form, on the portable code
 //! path and on AVX2, equals [`sin_cos`] bit for bit on all of them. `sin(-0.0)` is `-0.0`.
+//!
+//! The coefficients, the per-`k` reduction bound and a comparison with exact values (at most
+//! 0.76 ulp from the exact sine and cosine on 184 000 angles; glibc's at most 0.51) come from
+//! `model/tools/trig_remez.py`, `trig_reduction_bound.py` and `trig_exact_error.py` (Python
+//! with mpmath; not part of the tests).
 
 use std::ops::{Add, BitXor, Mul, Neg, Sub};
 
