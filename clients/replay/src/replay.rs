@@ -200,8 +200,16 @@ impl Publisher {
     pub fn finish(&mut self) -> Result<Vec<(usize, Outcome)>, ClientError> {
         let deadline = Instant::now() + self.result_timeout;
         let mut done = Vec::new();
-        while !self.waiting.is_empty() && Instant::now() < deadline {
-            done.extend(self.collect_until(deadline)?);
+        while !self.waiting.is_empty() {
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            match self.client.recv_timeout(deadline - now) {
+                Ok(reply) => done.extend(self.handle(reply)),
+                Err(ClientError::Timeout { .. }) => break,
+                Err(e) => return Err(e),
+            }
         }
         for (_, key) in self.waiting.drain() {
             done.push((

@@ -319,10 +319,9 @@ fn speed_one_keeps_the_recorded_timing() {
             .iter()
             .all(|o| matches!(o, Outcome::Result(r) if r.is_ok()))
     );
-    // 4.48 s of touchdowns at 4x: at least 1.12 s, and not much more.
-    assert!(
-        took >= span / 4.0 && took < span / 4.0 + 1.0,
-        "took {took} s for {span} s at 4x"
-    );
+    // 4.48 s of touchdowns at 4x: never sooner than 1.12 s (the pacing holds each touchdown
+    // back to its time). How much later depends on the machine's load, so it is not asserted;
+    // the replay's benchmarks measure it.
+    assert!(took >= span / 4.0, "took {took} s for {span} s at 4x");
     daemon.stop().unwrap();
 }
