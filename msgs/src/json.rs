@@ -467,10 +467,41 @@ pub fn status_message(code: StatusCode, index: u32, value: f64) -> String {
             "the sliding impact does not end for friction = {v:?}: sliding makes the contact \
              approach faster (Painleve's paradox); a larger friction coefficient sticks"
         ),
+        StatusCode::InvalidBody => {
+            let p = crate::BODY_PARAMETER_NAMES.get(i).copied().unwrap_or("?");
+            format!(
+                "body parameter {p} = {v:?} is not physical (every parameter finite and > 0, \
+                 every centre of mass inside its segment: d < l)"
+            )
+        }
+        StatusCode::TooManyBodies => {
+            format!("this client already has the daemon's maximum of {v} registered bodies")
+        }
+        StatusCode::InvalidBodyId => match index {
+            0 => format!(
+                "body_id = {v} is outside the registered range [{}, {}]",
+                crate::REGISTERED_BODY_IDS.start,
+                crate::REGISTERED_BODY_IDS.end - 1
+            ),
+            1 => format!("body_id = {v} is registered with other values"),
+            _ => format!("body_id = {v} is not registered by this client"),
+        },
+        StatusCode::TooManyClients => {
+            format!("the daemon already serves its maximum of {v} clients")
+        }
+        StatusCode::InvalidRequest => match index {
+            0 => unknown_version(v, crate::SCHEMA_VERSION_V2),
+            _ => format!("control request kind {v} is not known"),
+        },
+        StatusCode::ForeignClient => {
+            format!("client id {v} belongs to another client")
+        }
         code @ (StatusCode::ZeroKineticEnergy
         | StatusCode::NotPositiveDefinite
         | StatusCode::Internal
-        | StatusCode::Pong) => code.description().into(),
+        | StatusCode::Pong
+        | StatusCode::BodyRegistered
+        | StatusCode::BodyRemoved) => code.description().into(),
     }
 }
 

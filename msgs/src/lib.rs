@@ -5,6 +5,8 @@
 //!   paper's model.
 //! - [`v2`]: the payloads of version 2 ([`TouchdownStateV2`], [`ImpactResultV2`]): version 1's
 //!   fields followed by the model options in and the variants' outputs out.
+//! - [`control`]: a version-2 client's control requests ([`ControlRequest`]): registering
+//!   and removing its body-parameter sets, saying goodbye.
 //! - [`wire`]: the versions as types ([`V1`], [`V2`]) for code written once for both.
 //! - [`service`]: service names under a configurable prefix, one pair per version.
 //! - [`options`]: [`ModelOptions`], the variant of the model a touchdown asks for.
@@ -15,6 +17,7 @@
 //! Vectors are in the order of the model's generalised coordinates
 //! `q = [x_A, y_A, alpha, beta, gamma]`.
 
+pub mod control;
 pub mod json;
 pub mod options;
 pub mod result;
@@ -23,6 +26,9 @@ pub mod touchdown;
 pub mod v2;
 pub mod wire;
 
+pub use control::{
+    BODY_PARAMETER_NAMES, ControlKind, ControlRequest, REGISTERED_BODY_IDS, body_parameter_index,
+};
 pub use options::{JointSetting, LegSetting, ModelOptions};
 pub use result::{ImpactResult, PING_BODY_ID, StatusCode};
 pub use service::ServiceNames;

@@ -23,6 +23,14 @@ use crate::touchdown::SourceId;
 /// | 11 | `Pong` | answer to a readiness probe (`body_id` = [`PING_BODY_ID`]); not a touchdown | 0, 0 |
 /// | 12 | `InvalidOption` | a model option out of its range (version 2 only) | 0 restitution, 1 friction, 2 ankle, 3 knee, 4 leg, 5 friction_limited ([`OptionError`](crate::OptionError)); the value |
 /// | 13 | `SlidingDoesNotEnd` | the friction-limited impact does not end (Painleve's paradox; version 2 only) | 0, the friction coefficient |
+/// | 14 | `BodyRegistered` | answer to a body registration ([`ControlRequest`](crate::ControlRequest)): the body is stored under `body_id` | 0, 0 |
+/// | 15 | `BodyRemoved` | answer to a body removal: `body_id` is no longer registered | 0, 0 |
+/// | 16 | `InvalidBody` | a registered body is not physical (as `--params` checks it: finite, positive, `0 < d < l`) | the parameter's index in Table 1's order (0 `m_b` ... 12 `d_f`, [`BODY_PARAMETER_NAMES`](crate::BODY_PARAMETER_NAMES)), its value |
+/// | 17 | `TooManyBodies` | the client has the daemon's maximum of registered bodies | 0, the maximum |
+/// | 18 | `InvalidBodyId` | a registration's id is outside the registered range or taken by other values, or a removal's id is not registered | 0 out of range, 1 taken, 2 not registered; the id |
+/// | 19 | `TooManyClients` | the daemon serves its maximum of clients: this client is not served | 0, the maximum |
+/// | 20 | `InvalidRequest` | a control request of another version or an unknown kind | 0 version, 1 kind; the value |
+/// | 21 | `ForeignClient` | the message names a client id that belongs to another node | 0, the client id |
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -41,6 +49,14 @@ pub enum StatusCode {
     Pong = 11,
     InvalidOption = 12,
     SlidingDoesNotEnd = 13,
+    BodyRegistered = 14,
+    BodyRemoved = 15,
+    InvalidBody = 16,
+    TooManyBodies = 17,
+    InvalidBodyId = 18,
+    TooManyClients = 19,
+    InvalidRequest = 20,
+    ForeignClient = 21,
 }
 
 /// `body_id` of a readiness probe. A client publishes one probe and waits for its
@@ -51,7 +67,7 @@ pub const PING_BODY_ID: u32 = u32::MAX;
 
 impl StatusCode {
     /// All codes, in numeric order.
-    pub const ALL: [StatusCode; 14] = [
+    pub const ALL: [StatusCode; 22] = [
         StatusCode::Ok,
         StatusCode::UnknownVersion,
         StatusCode::StrikeIndexNotFinite,
@@ -66,6 +82,14 @@ impl StatusCode {
         StatusCode::Pong,
         StatusCode::InvalidOption,
         StatusCode::SlidingDoesNotEnd,
+        StatusCode::BodyRegistered,
+        StatusCode::BodyRemoved,
+        StatusCode::InvalidBody,
+        StatusCode::TooManyBodies,
+        StatusCode::InvalidBodyId,
+        StatusCode::TooManyClients,
+        StatusCode::InvalidRequest,
+        StatusCode::ForeignClient,
     ];
 
     /// The code for a wire value, or `None` for a value this version does not know.
@@ -94,6 +118,16 @@ impl StatusCode {
             StatusCode::SlidingDoesNotEnd => {
                 "the sliding impact does not end (Painleve's paradox): a larger friction sticks"
             }
+            StatusCode::BodyRegistered => "body registered",
+            StatusCode::BodyRemoved => "body removed",
+            StatusCode::InvalidBody => "the body parameters are not a physical body",
+            StatusCode::TooManyBodies => "this client has the daemon's maximum of bodies",
+            StatusCode::InvalidBodyId => {
+                "the body id is outside the registered range, taken, or not registered"
+            }
+            StatusCode::TooManyClients => "the daemon serves its maximum of clients",
+            StatusCode::InvalidRequest => "a control request of another version or kind",
+            StatusCode::ForeignClient => "the client id belongs to another client",
         }
     }
 }
@@ -200,7 +234,8 @@ mod tests {
             StatusCode::from_u32(13),
             Some(StatusCode::SlidingDoesNotEnd)
         );
-        assert_eq!(StatusCode::from_u32(14), None);
+        assert_eq!(StatusCode::from_u32(21), Some(StatusCode::ForeignClient));
+        assert_eq!(StatusCode::from_u32(22), None);
         assert_eq!(StatusCode::QdotNotFinite as u32, 5);
         assert_eq!(StatusCode::UnknownBodyParameters as u32, 7);
     }

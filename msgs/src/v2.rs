@@ -39,9 +39,12 @@ pub struct WireOptions {
     /// 1: the floor's friction coefficient is `friction`; 0: the contact never slips (the
     /// paper) and `friction` is not read.
     pub friction_limited: u8,
-    /// Reserved, zero.
+    /// The sender's client id ([`TouchdownStateV2::client`]): not a model option but the
+    /// connection the result goes back on; 0 none (the shared result service). In a result
+    /// it is 0 (the client's own service says whose result it is); [`WireOptions::decode`]
+    /// does not read it.
     #[serde(skip)]
-    pub reserved: u32,
+    pub client: u32,
     /// Coefficient of restitution `e` in `[0, 1]` (0: plastic, the paper).
     pub restitution: f64,
     /// Floor friction coefficient `mu >= 0`, when `friction_limited` is 1; else 0.
@@ -88,13 +91,13 @@ impl WireOptions {
         knee: 0,
         leg: 0,
         friction_limited: 0,
-        reserved: 0,
+        client: 0,
         restitution: 0.0,
         friction: 0.0,
     };
 
     /// The options these numbers encode. The bytes must be 0 or 1; the numbers are passed on
-    /// unchecked (their ranges are the model's to check, as for a JSON line). `reserved` is
+    /// unchecked (their ranges are the model's to check, as for a JSON line). `client` is
     /// not read.
     pub fn decode(&self) -> Result<ModelOptions, OptionError> {
         let joint = |byte: u8, index: u32| match byte {
@@ -143,7 +146,7 @@ impl From<ModelOptions> for WireOptions {
             knee: o.knee as u8,
             leg: o.leg as u8,
             friction_limited: u8::from(o.friction.is_some()),
-            reserved: 0,
+            client: 0,
             restitution: o.restitution,
             friction: o.friction.unwrap_or(0.0),
         }
@@ -206,10 +209,24 @@ impl TouchdownStateV2 {
         TouchdownStateV2::from(TouchdownState::from_motion(strike_index, q, qdot))
     }
 
-    /// This touchdown asking for `options`.
+    /// This touchdown asking for `options` (its client id is kept).
     pub fn with_options(mut self, options: ModelOptions) -> Self {
+        let client = self.options.client;
         self.options = options.into();
+        self.options.client = client;
         self
+    }
+
+    /// The client id it was sent with: the per-client result service its answer goes to
+    /// (`<prefix>/v2/impact/<client>`, see [`ServiceNames::client_impact`](crate::ServiceNames::client_impact)),
+    /// or 0: the shared `<prefix>/v2/impact`.
+    pub fn client(&self) -> u32 {
+        self.options.client
+    }
+
+    /// Sets [`TouchdownStateV2::client`].
+    pub fn set_client(&mut self, client: u32) {
+        self.options.client = client;
     }
 
     /// The options it asks for ([`WireOptions::decode`]).
@@ -304,7 +321,11 @@ pub struct ImpactResultV2 {
     pub slid: u8,
     /// Reserved, zero.
     #[serde(skip)]
-    pub reserved: [u8; 6],
+    pub reserved: [u8; 2],
+    /// The instance of the daemon that answered (random, nonzero, fixed while it runs) on a
+    /// per-client result service; 0 on the shared one. A client that sees it change knows
+    /// the daemon restarted and has forgotten its registered bodies.
+    pub daemon: u32,
 }
 
 impl ImpactResultV2 {
@@ -401,7 +422,8 @@ impl Default for ImpactResultV2 {
             slip_velocity: 0.0,
             has_friction_needed: 0,
             slid: 0,
-            reserved: [0; 6],
+            reserved: [0; 2],
+            daemon: 0,
         }
     }
 }
@@ -422,7 +444,7 @@ mod tests {
                 offset_of!(WireOptions, knee),
                 offset_of!(WireOptions, leg),
                 offset_of!(WireOptions, friction_limited),
-                offset_of!(WireOptions, reserved),
+                offset_of!(WireOptions, client),
                 offset_of!(WireOptions, restitution),
                 offset_of!(WireOptions, friction),
             ],
@@ -444,8 +466,9 @@ mod tests {
                 offset_of!(ImpactResultV2, has_friction_needed),
                 offset_of!(ImpactResultV2, slid),
                 offset_of!(ImpactResultV2, reserved),
+                offset_of!(ImpactResultV2, daemon),
             ],
-            [160, 184, 192, 208, 216, 217, 218]
+            [160, 184, 192, 208, 216, 217, 218, 220]
         );
     }
 
@@ -551,7 +574,7 @@ mod tests {
             3.0,
         );
         let mut w = WireOptions::PAPER;
-        w.reserved = 0xdead_beef;
+        w.client = 0xdead_beef;
         assert_eq!(w.decode(), Ok(ModelOptions::PAPER));
     }
 

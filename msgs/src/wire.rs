@@ -34,6 +34,11 @@ pub trait TouchdownMessage: Copy + Debug + PartialEq + Send + ZeroCopySend + 'st
     fn sequence(&self) -> u64;
     /// Sets `source` and `sequence`.
     fn set_ticket(&mut self, source: SourceId, sequence: u64);
+    /// The sender's client id (version 2, [`TouchdownStateV2::client`]); 0 for none and
+    /// always for version 1, which has no client ids.
+    fn client(&self) -> u32;
+    /// Sets the client id; version 1 has none and ignores it.
+    fn set_client(&mut self, client: u32);
     /// A readiness probe of `source` with `sequence` and `nonce` (echoed in the answer's
     /// `capture_time_ns`): `body_id` = [`PING_BODY_ID`](crate::PING_BODY_ID), this version.
     fn probe(source: SourceId, sequence: u64, nonce: u64) -> Self;
@@ -60,6 +65,11 @@ pub trait ResultMessage: Copy + Debug + PartialEq + Send + ZeroCopySend + 'stati
     fn error_index(&self) -> u32;
     /// The `error_value` field.
     fn error_value(&self) -> f64;
+    /// The `body_id` field.
+    fn body_id(&self) -> u32;
+    /// The instance of the daemon that answered on a client's own result service
+    /// ([`ImpactResultV2::daemon`]); 0 on a shared one and always for version 1.
+    fn daemon(&self) -> u32;
 
     /// The status, or `None` when the code is unknown to this version.
     fn status_code(&self) -> Option<StatusCode> {
@@ -78,8 +88,12 @@ pub trait Wire: Copy + Debug + Default + PartialEq + Eq + Hash + Send + Sync + '
 
     /// The touchdown service of this version among `names`.
     fn touchdown_service(names: &ServiceNames) -> &str;
-    /// The result service of this version among `names`.
+    /// The result service of this version among `names` (version 2: of touchdowns without a
+    /// client id).
     fn impact_service(names: &ServiceNames) -> &str;
+    /// Whether a client of this version has a result service of its own
+    /// ([`ServiceNames::client_impact`]) and a control service: version 2 only.
+    const PER_CLIENT: bool;
 }
 
 /// Version 1: [`TouchdownState`] on `<prefix>/touchdown`, [`ImpactResult`] on
@@ -104,6 +118,8 @@ impl Wire for V1 {
     fn impact_service(names: &ServiceNames) -> &str {
         &names.impact
     }
+
+    const PER_CLIENT: bool = false;
 }
 
 impl Wire for V2 {
@@ -118,6 +134,8 @@ impl Wire for V2 {
     fn impact_service(names: &ServiceNames) -> &str {
         &names.impact_v2
     }
+
+    const PER_CLIENT: bool = true;
 }
 
 macro_rules! touchdown_header {
@@ -170,6 +188,10 @@ macro_rules! result_header {
         fn error_value(&self) -> f64 {
             self.error_value
         }
+
+        fn body_id(&self) -> u32 {
+            self.body_id
+        }
     };
 }
 
@@ -177,6 +199,12 @@ impl TouchdownMessage for TouchdownState {
     type Result = ImpactResult;
     const VERSION: u32 = crate::SCHEMA_VERSION;
     touchdown_header!();
+
+    fn client(&self) -> u32 {
+        0
+    }
+
+    fn set_client(&mut self, _client: u32) {}
 
     fn probe(source: SourceId, sequence: u64, nonce: u64) -> Self {
         probe::probe(source, sequence, nonce)
@@ -196,6 +224,14 @@ impl TouchdownMessage for TouchdownStateV2 {
     const VERSION: u32 = SCHEMA_VERSION_V2;
     touchdown_header!();
 
+    fn client(&self) -> u32 {
+        self.options.client
+    }
+
+    fn set_client(&mut self, client: u32) {
+        self.options.client = client;
+    }
+
     fn probe(source: SourceId, sequence: u64, nonce: u64) -> Self {
         probe::probe_v2(source, sequence, nonce)
     }
@@ -212,11 +248,19 @@ impl TouchdownMessage for TouchdownStateV2 {
 impl ResultMessage for ImpactResult {
     const VERSION: u32 = crate::SCHEMA_VERSION;
     result_header!();
+
+    fn daemon(&self) -> u32 {
+        0
+    }
 }
 
 impl ResultMessage for ImpactResultV2 {
     const VERSION: u32 = SCHEMA_VERSION_V2;
     result_header!();
+
+    fn daemon(&self) -> u32 {
+        self.daemon
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,8 @@
 //! | `spin_us` | microseconds | 0 | busy-poll this long for the next touchdown before sleeping |
 //! | `slow_subscriber_timeout_ms` | milliseconds | 100 | how long a result waits for a full subscriber before it is dropped for that subscriber |
 //! | `[touchdown]`, `[impact]` | tables | [`ServiceLimits::TOUCHDOWN`], [`ServiceLimits::IMPACT`] | `max_publishers`, `max_subscribers`, `subscriber_buffer`, `max_nodes` |
-//! | `[body.<id>]` | tables | `[body.0]` = Table 1 | body-parameter set `<id>`: any of the 13 parameters of Table 1 (missing ones keep Table 1), plus an optional `name` |
+//! | `[body.<id>]` | tables | `[body.0]` = Table 1 | body-parameter set `<id>` (below `2^31`: the ids from there on are clients' registered sets): any of the 13 parameters of Table 1 (missing ones keep Table 1), plus an optional `name` |
+//! | `[clients]` | table | [`ClientLimits::DEFAULT`] | `max_clients` (version-2 clients with a result service of their own), `max_bodies` (registered body sets per client) |
 //!
 //! Unknown keys, wrong types and non-physical values are errors naming the key.
 
@@ -20,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use footstrike_msgs::service::{DEFAULT_PREFIX, ServiceLimits};
-use footstrike_msgs::{PING_BODY_ID, ServiceNames};
+use footstrike_msgs::{PING_BODY_ID, REGISTERED_BODY_IDS, ServiceNames};
 use serde::Deserialize;
 
 use super::bodies::BodySets;
@@ -70,6 +71,32 @@ fn in_file(path: &Option<PathBuf>) -> String {
     }
 }
 
+/// How many version-2 clients the daemon serves on results services of their own, and how
+/// many body sets each may register. Beyond either, the daemon refuses with
+/// `TooManyClients` or `TooManyBodies` (counted in the stats, logged).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClientLimits {
+    /// Clients at once (a client beyond is answered `TooManyClients`). The touchdown
+    /// service's `max_publishers` bounds the pipelines of both versions as well.
+    pub max_clients: usize,
+    /// Registered body sets per client.
+    pub max_bodies: usize,
+}
+
+impl ClientLimits {
+    /// 16 clients (the touchdown service's default `max_publishers`), 16 bodies each.
+    pub const DEFAULT: ClientLimits = ClientLimits {
+        max_clients: 16,
+        max_bodies: 16,
+    };
+}
+
+impl Default for ClientLimits {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
 /// Everything the daemon needs to run, validated.
 #[derive(Debug, Clone)]
 pub struct DaemonConfig {
@@ -94,6 +121,8 @@ pub struct DaemonConfig {
     /// Whether SIGINT and SIGTERM stop the daemon (the binary: yes; an in-process daemon in a
     /// test or bench: usually no, it is stopped through its handle).
     pub handle_signals: bool,
+    /// Clients and their registered bodies.
+    pub client_limits: ClientLimits,
 }
 
 impl Default for DaemonConfig {
@@ -108,6 +137,7 @@ impl Default for DaemonConfig {
             spin: Duration::ZERO,
             slow_subscriber_timeout: Duration::from_millis(100),
             handle_signals: false,
+            client_limits: ClientLimits::DEFAULT,
         }
     }
 }
@@ -182,6 +212,30 @@ impl DaemonConfig {
         if let Some(l) = raw.impact {
             config.impact_limits = l.apply("impact", ServiceLimits::IMPACT)?;
         }
+        if let Some(c) = raw.clients {
+            for (name, value, slot) in [
+                (
+                    "max_clients",
+                    c.max_clients,
+                    &mut config.client_limits.max_clients,
+                ),
+                (
+                    "max_bodies",
+                    c.max_bodies,
+                    &mut config.client_limits.max_bodies,
+                ),
+            ] {
+                if let Some(v) = value {
+                    if v == 0 || v > 1024 {
+                        return Err(ConfigError::Invalid {
+                            key: format!("clients.{name}"),
+                            message: format!("{v} must be between 1 and 1024"),
+                        });
+                    }
+                    *slot = v;
+                }
+            }
+        }
         let mut bodies = BodySets::default();
         for (id_text, mut table) in raw.body.unwrap_or_default() {
             let key = format!("body.{id_text}");
@@ -196,6 +250,16 @@ impl DaemonConfig {
                 return Err(ConfigError::Invalid {
                     key,
                     message: format!("id {PING_BODY_ID} is reserved for the readiness probe"),
+                });
+            }
+            if REGISTERED_BODY_IDS.contains(&id) {
+                return Err(ConfigError::Invalid {
+                    key,
+                    message: format!(
+                        "ids from {} on are for the bodies clients register; configured sets \
+                         take ids below",
+                        REGISTERED_BODY_IDS.start
+                    ),
                 });
             }
             let name = match table.remove("name") {
@@ -224,7 +288,7 @@ impl DaemonConfig {
 }
 
 /// Checks a service prefix: non-empty, no whitespace, and short enough that the longest
-/// service name (`<prefix>/v2/touchdown`) fits iceoryx2's limit.
+/// service name (`<prefix>/v2/impact/<client>`) fits iceoryx2's limit.
 pub fn validate_prefix(prefix: &str) -> Result<String, String> {
     let trimmed = prefix.trim_end_matches('/');
     if trimmed.is_empty() {
@@ -236,7 +300,7 @@ pub fn validate_prefix(prefix: &str) -> Result<String, String> {
         ));
     }
     let names = ServiceNames::new(trimmed);
-    let longest = names.all()[0];
+    let longest = &names.all()[0];
     if let Err(e) = iceoryx2::prelude::ServiceName::new(longest) {
         return Err(format!(
             "\"{longest}\" is not a valid iceoryx2 service name ({e:?}; at most {} bytes)",
@@ -267,6 +331,14 @@ struct RawConfig {
     touchdown: Option<RawLimits>,
     impact: Option<RawLimits>,
     body: Option<BTreeMap<String, toml::Table>>,
+    clients: Option<RawClientLimits>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawClientLimits {
+    max_clients: Option<usize>,
+    max_bodies: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -349,6 +421,16 @@ mod tests {
         );
         assert_eq!(c.bodies.get(7).unwrap().params().l_t, 0.45);
         assert_eq!(c.bodies.name(7), Some("subject 7"));
+        assert_eq!(c.client_limits, ClientLimits::DEFAULT);
+        let c =
+            DaemonConfig::from_toml_str("[clients]\nmax_clients = 3\nmax_bodies = 2\n").unwrap();
+        assert_eq!(
+            c.client_limits,
+            ClientLimits {
+                max_clients: 3,
+                max_bodies: 2
+            }
+        );
     }
 
     fn err(text: &str) -> String {
@@ -371,6 +453,9 @@ mod tests {
         assert!(e.contains("`body.3`") && e.contains("mass"), "{e}");
         assert!(err("[body.x]\nm_b = 1.0").contains("`body.x`"));
         assert!(err("[body.4294967295]\nm_b = 70.0").contains("reserved"));
+        assert!(err("[body.2147483648]\nm_b = 70.0").contains("register"));
+        assert!(err("[clients]\nmax_bodies = 0").contains("`clients.max_bodies`"));
+        assert!(err("[clients]\nmax_client = 3").contains("max_client"));
         assert!(err("prefix = \"a b\"").contains("`prefix`"));
         assert!(err("prefix = \"\"").contains("`prefix`"));
         assert!(err("spin_us = \"fast\"").contains("spin_us"));

@@ -14,6 +14,12 @@
 //! Both wire versions are served by the same loop: their touchdown listeners wake the same
 //! WaitSet, and each draining round takes from the version-1 and the version-2 subscriber in
 //! turn (which one first alternates), so neither version can starve the other.
+//!
+//! A version-2 touchdown with a client id is answered on that client's own result service
+//! ([`super::clients`]), with the bodies that client registered; one without (and every
+//! version-1 touchdown) on its version's shared result service. Control requests
+//! (`<prefix>/v2/control`: body registration and removal, goodbye) wake the same WaitSet and
+//! are handled before each batch of touchdowns.
 
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -21,18 +27,20 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use footstrike_msgs::service::Recheck;
 use footstrike_msgs::service::config::ConfigSource;
 use footstrike_msgs::{
-    ResultMessage, ServiceNames, TouchdownMessage, TouchdownState, TouchdownStateV2, Wire,
+    ImpactResultV2, ResultMessage, ServiceNames, StatusCode, TouchdownMessage, TouchdownState,
+    TouchdownStateV2, V2, Wire,
 };
 use iceoryx2::node::Node;
 use iceoryx2::port::ReceiveError;
 use iceoryx2::prelude::{
-    CallbackProgression, NodeBuilder, NodeName, PortFactory, SignalHandlingMode, WaitSet,
-    WaitSetBuilder, WaitSetGuard,
+    CallbackProgression, NodeBuilder, NodeName, PayloadHeader, PortFactory, SignalHandlingMode,
+    WaitSet, WaitSetBuilder, WaitSetGuard,
 };
 use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
 
 use super::bodies::Answered;
+use super::clients::{Clients, Resolved, new_instance};
 use super::config::{ConfigError, DaemonConfig};
 use super::ports::{DaemonPorts, Ipc, Lane, PortError};
 use super::shutdown::{Shutdown, StopHandle};
@@ -77,6 +85,7 @@ pub struct Daemon {
     stats: Stats,
     stop: StopHandle,
     // Ports before the node: fields drop in order.
+    clients: Clients,
     ports: DaemonPorts,
     node: Node<Ipc>,
 }
@@ -108,10 +117,12 @@ impl Daemon {
             config.slow_subscriber_timeout,
         )?;
         let stop = StopHandle::new(names.touchdown.clone(), config.touchdown_limits);
+        let clients = Clients::new(names, config.client_limits, new_instance());
         Ok(Daemon {
             config,
             stats,
             stop,
+            clients,
             ports,
             node,
         })
@@ -171,6 +182,7 @@ impl Daemon {
             config,
             mut stats,
             stop,
+            mut clients,
             ports,
             node,
         } = self;
@@ -180,13 +192,15 @@ impl Daemon {
             .map_err(PortError::WaitSet)?;
         let wakeups = Wakeups::attach(&waitset, &ports, &config)?;
         let mut shutdown = Shutdown::new(stop, config.handle_signals);
-        log_ready(&config);
+        log_ready(&config, clients.instance());
 
         let capacity = config.touchdown_limits.subscriber_buffer.max(1);
         let mut worker = Worker {
             config: &config,
             ports: &ports,
+            node: &node,
             stats: &mut stats,
+            clients: &mut clients,
             round_v1: Vec::with_capacity(capacity),
             round_v2: Vec::with_capacity(capacity),
             v2_first: false,
@@ -206,6 +220,8 @@ impl Daemon {
             StopReason::Handle
         };
         worker.drain_on_stop(&housekeeping.logged, reason);
+        drop(worker);
+        drop(clients);
         drop(wakeups);
         drop(waitset);
         drop(ports);
@@ -229,6 +245,7 @@ struct Wakeups<'w, 'p> {
     tick: WaitSetGuard<'w, 'static, Ipc>,
     touchdown: WaitSetGuard<'w, 'p, Ipc>,
     touchdown_v2: WaitSetGuard<'w, 'p, Ipc>,
+    control: WaitSetGuard<'w, 'p, Ipc>,
 }
 
 impl<'w, 'p> Wakeups<'w, 'p> {
@@ -251,6 +268,12 @@ impl<'w, 'p> Wakeups<'w, 'p> {
                 what: "version-2 touchdown listener",
                 source,
             })?;
+        let control = waitset
+            .attach_notification(&ports.control_listener)
+            .map_err(|source| PortError::Attach {
+                what: "control listener",
+                source,
+            })?;
         let tick = config
             .stats_interval
             .min(config.cleanup_interval)
@@ -265,12 +288,13 @@ impl<'w, 'p> Wakeups<'w, 'p> {
             tick,
             touchdown,
             touchdown_v2,
+            control,
         })
     }
 }
 
 /// Logs that the daemon is ready, with the settings that matter to an operator.
-fn log_ready(config: &DaemonConfig) {
+fn log_ready(config: &DaemonConfig, instance: u32) {
     let names = config.service_names();
     tracing::info!(
         prefix = %config.prefix,
@@ -278,6 +302,10 @@ fn log_ready(config: &DaemonConfig) {
         impact = %names.impact,
         touchdown_v2 = %names.touchdown_v2,
         impact_v2 = %names.impact_v2,
+        control = %names.control,
+        instance = %format!("{instance:08x}"),
+        max_clients = config.client_limits.max_clients as u64,
+        max_bodies = config.client_limits.max_bodies as u64,
         body_sets = ?config.bodies.ids().collect::<Vec<_>>(),
         touchdown_buffer = config.touchdown_limits.subscriber_buffer as u64,
         impact_buffer = config.impact_limits.subscriber_buffer as u64,
@@ -308,7 +336,9 @@ fn serve_until_stopped(
                     ticked = true;
                 }
                 // Whatever woke us, the buffer is drained below.
-                if id.has_event_from(&wakeups.touchdown) || id.has_event_from(&wakeups.touchdown_v2)
+                if id.has_event_from(&wakeups.touchdown)
+                    || id.has_event_from(&wakeups.touchdown_v2)
+                    || id.has_event_from(&wakeups.control)
                 {
                     by_event = true;
                 }
@@ -330,7 +360,7 @@ fn serve_until_stopped(
         let answered = worker.serve_available(shutdown);
         recheck.record(by_event, answered > 0);
         if ticked {
-            housekeeping.tick(worker.stats);
+            housekeeping.tick(worker.stats, worker.clients);
         }
     }
     Ok(())
@@ -375,7 +405,7 @@ impl<'a> Housekeeping<'a> {
     /// On every tick, checks the publisher limits; once per `cleanup_interval`, removes the
     /// resources of dead nodes and forgets stalled subscribers; once per `stats_interval`,
     /// logs the counters since the last log.
-    fn tick(&mut self, stats: &mut Stats) {
+    fn tick(&mut self, stats: &mut Stats, clients: &mut Clients) {
         let max = self.config.touchdown_limits.max_publishers;
         let [v1, v2] = &mut self.publisher_limits;
         v1.check(&self.ports.v1, &self.names.touchdown, max);
@@ -384,8 +414,11 @@ impl<'a> Housekeeping<'a> {
         if now >= self.next_cleanup {
             cleanup_dead_nodes(self.node, stats, "periodic");
             self.ports.slow_subscribers.clear_stalled();
+            clients.cleanup(self.config.cleanup_interval);
             self.next_cleanup = now + self.config.cleanup_interval;
         }
+        stats.clients = clients.counters;
+        stats.clients_served = clients.served() as u64;
         if now >= self.next_stats {
             stats.dropped = self.ports.slow_subscribers.dropped();
             stats.log_since(&self.logged);
@@ -399,7 +432,10 @@ impl<'a> Housekeeping<'a> {
 struct Worker<'a> {
     config: &'a DaemonConfig,
     ports: &'a DaemonPorts,
+    node: &'a Node<Ipc>,
     stats: &'a mut Stats,
+    /// The version-2 clients with services of their own.
+    clients: &'a mut Clients,
     /// The version-1 samples of the current round of [`Worker::drain`] (empty between rounds).
     round_v1: Vec<Sample<Ipc, TouchdownState, ()>>,
     /// The version-2 samples of the current round.
@@ -416,6 +452,9 @@ impl Worker<'_> {
         self.consume_events();
         let answered = self.drain(4 * self.config.touchdown_limits.subscriber_buffer);
         self.stats.dropped = self.ports.slow_subscribers.dropped();
+        self.clients.cleanup(Duration::MAX);
+        self.stats.clients = self.clients.counters;
+        self.stats.clients_served = self.clients.served() as u64;
         self.stats.log_since(logged);
         tracing::info!(
             reason = ?reason,
@@ -484,6 +523,7 @@ impl Worker<'_> {
         for (version, listener) in [
             (1, &self.ports.v1.touchdown_listener),
             (2, &self.ports.v2.touchdown_listener),
+            (2, &self.ports.control_listener),
         ] {
             if let Err(e) = listener.try_wait(|_| {}) {
                 tracing::warn!(version, error = ?e, "reading touchdown events failed");
@@ -506,6 +546,7 @@ impl Worker<'_> {
     /// that a flood on one version cannot starve the other.
     fn drain(&mut self, limit: usize) -> usize {
         let ports = self.ports;
+        self.serve_control();
         let mut n = 0;
         while n < limit {
             let mut round_v1 = std::mem::take(&mut self.round_v1);
@@ -521,11 +562,11 @@ impl Worker<'_> {
             }
             let received = round_v1.len() + round_v2.len();
             if v2_first {
-                self.answer_round(&ports.v2, &mut round_v2);
+                self.answer_round_v2(&mut round_v2);
                 self.answer_round(&ports.v1, &mut round_v1);
             } else {
                 self.answer_round(&ports.v1, &mut round_v1);
-                self.answer_round(&ports.v2, &mut round_v2);
+                self.answer_round_v2(&mut round_v2);
             }
             self.round_v1 = round_v1;
             self.round_v2 = round_v2;
@@ -550,6 +591,103 @@ impl Worker<'_> {
             let state: W::Touchdown = *sample.payload();
             drop(sample);
             self.answer(lane, &state);
+        }
+    }
+
+    /// Handles the control requests available (at most one buffer's worth).
+    fn serve_control(&mut self) {
+        for _ in 0..footstrike_msgs::service::ServiceLimits::CONTROL.subscriber_buffer {
+            let (request, sender) = match self.ports.control_subscriber.receive() {
+                Ok(Some(sample)) => (*sample.payload(), sample.header().node_id().value()),
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(error = ?e, "receiving a control request failed");
+                    break;
+                }
+            };
+            self.clients.control(self.node, &request, sender);
+        }
+    }
+
+    /// Answers the version-2 samples of `round` in the order received, each on the result
+    /// service its client id names ([`Worker::answer_v2`]).
+    fn answer_round_v2(&mut self, round: &mut Vec<Sample<Ipc, TouchdownStateV2, ()>>) {
+        for sample in round.drain(..) {
+            let state = *sample.payload();
+            let sender = sample.header().node_id().value();
+            drop(sample);
+            if state.client() == 0 {
+                self.answer(&self.ports.v2, &state);
+            } else {
+                self.answer_v2(&state, sender);
+            }
+        }
+    }
+
+    /// Answers a version-2 touchdown with a client id, from node `sender`, on that client's
+    /// own service: evaluated with the configured and the client's registered bodies; refused
+    /// with `TooManyClients` or `ForeignClient` (on the sender's own service) when the id is
+    /// not the sender's to use; counted and logged when there is nowhere to answer.
+    fn answer_v2(&mut self, state: &TouchdownStateV2, sender: u128) {
+        let Worker {
+            config,
+            node,
+            stats,
+            clients,
+            ..
+        } = self;
+        let instance = clients.instance();
+        let now = unix_time_ns();
+        let (entry, result, answered) = match clients.resolve(node, state.client(), sender) {
+            Resolved::Own(entry) if entry.served() => {
+                let (result, answered) = config.bodies.answer_for(state, Some(&entry.bodies), now);
+                (entry, result, answered)
+            }
+            Resolved::Own(entry) => {
+                let max = config.client_limits.max_clients as f64;
+                let (r, a) = refusal(state, StatusCode::TooManyClients, max, now);
+                (entry, r, a)
+            }
+            Resolved::Foreign(entry) => {
+                let id = f64::from(state.client());
+                let (r, a) = refusal(state, StatusCode::ForeignClient, id, now);
+                tracing::warn!(
+                    client = %format!("{:08x}", state.client()),
+                    source = %state.source,
+                    "a touchdown names another node's client id; refused"
+                );
+                (entry, r, a)
+            }
+            Resolved::Unroutable(why) => {
+                clients.counters.unroutable += 1;
+                tracing::warn!(
+                    client = %format!("{:08x}", state.client()),
+                    source = %state.source,
+                    sequence = state.sequence,
+                    reason = ?why,
+                    "a touchdown's client id names no result service this daemon can answer on; \
+                     not answered"
+                );
+                return;
+            }
+        };
+        stats.count_on::<V2>(state.source, state.sequence, answered);
+        if let Answered::Rejected(code) = answered {
+            tracing::debug!(
+                version = 2,
+                client = %format!("{:08x}", state.client()),
+                source = %state.source,
+                sequence = state.sequence,
+                status = ?code,
+                error_index = result.error_index,
+                error_value = result.error_value,
+                "touchdown rejected"
+            );
+        }
+        if Clients::publish(instance, entry, result) {
+            stats.published += 1;
+        } else {
+            stats.publish_failures += 1;
         }
     }
 
@@ -666,6 +804,33 @@ fn cleanup_dead_nodes(node: &Node<Ipc>, stats: &mut Stats, when: &str) {
              process is cleaning them)"
         );
     }
+}
+
+/// The answer to `state` refused with `code` and `value` (a probe's as well: a client learns
+/// at its handshake that it is not served), echoing its identity.
+fn refusal(
+    state: &TouchdownStateV2,
+    code: StatusCode,
+    value: f64,
+    compute_time_ns: u64,
+) -> (ImpactResultV2, Answered) {
+    let result = ImpactResultV2 {
+        status: code as u32,
+        source: state.source,
+        sequence: state.sequence,
+        capture_time_ns: state.capture_time_ns,
+        compute_time_ns,
+        body_id: state.body_id,
+        error_value: value,
+        options: state.options,
+        ..ImpactResultV2::default()
+    };
+    let answered = if state.is_probe() {
+        Answered::Probe
+    } else {
+        Answered::Rejected(code)
+    };
+    (result, answered)
 }
 
 /// Nanoseconds since the Unix epoch (0 if the clock is before 1970).

@@ -11,6 +11,8 @@
 //! - [`config`]: defaults and the optional TOML file.
 //! - [`bodies`]: the body-parameter sets and the answer to one message (probe or touchdown).
 //! - [`ports`]: the iceoryx2 services, their QoS, and the slow-subscriber drop policy.
+//! - [`clients`]: version-2 clients: each one's result service, registered bodies, and who
+//!   may speak for it.
 //! - [`daemon`]: the WaitSet event loop, in-process ([`Daemon::spawn`]) or on the caller's
 //!   thread ([`Daemon::run`]).
 //! - [`stats`]: counters and the periodic stats log.
@@ -27,6 +29,7 @@
 //! ```
 
 pub mod bodies;
+pub mod clients;
 pub mod config;
 pub mod daemon;
 pub mod logging;
@@ -34,8 +37,9 @@ pub mod ports;
 pub mod shutdown;
 pub mod stats;
 
-pub use bodies::{Answered, BodySets};
-pub use config::{ConfigError, DaemonConfig};
+pub use bodies::{Answered, BodySets, RegisteredBodies};
+pub use clients::ClientCounters;
+pub use config::{ClientLimits, ConfigError, DaemonConfig};
 pub use daemon::{Daemon, DaemonError, RunningDaemon, StopReason};
 pub use logging::LogFormat;
 pub use shutdown::StopHandle;

@@ -10,8 +10,13 @@
 //! | `<prefix>/v2/touchdown` | [`TouchdownStateV2`] | pipelines | the daemon | pipelines / the daemon |
 //! | `<prefix>/v2/impact` | [`ImpactResultV2`] | the daemon | clients | the daemon / clients |
 //!
-//! The ports of one version are a [`Lane`]; [`DaemonPorts`] holds both lanes. Both versions'
-//! touchdown services take the touchdown limits, both result services the result limits.
+//! | `<prefix>/v2/impact/<client>` | [`ImpactResultV2`] | the daemon | that client | the daemon / that client |
+//! | `<prefix>/v2/control` | [`ControlRequest`] | version-2 clients | the daemon | clients / the daemon |
+//!
+//! The ports of one version are a [`Lane`]; [`DaemonPorts`] holds both lanes and the control
+//! ports. Both versions' touchdown services take the touchdown limits, both shared result
+//! services the result limits, the control service [`ServiceLimits::CONTROL`]. A client's own
+//! result service is opened when the client binds ([`super::clients`]).
 //!
 //! **Who creates the services.** Both sides open them through
 //! [`footstrike_msgs::service::open`] with the same settings, taken from [`ServiceLimits`]: whoever comes first creates, the other opens. So a client
@@ -42,9 +47,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use footstrike_msgs::service::{OpenError, ServiceLimits, open_event, open_publish_subscribe};
+use footstrike_msgs::{ControlRequest, ServiceNames, V1, V2, Wire};
 #[cfg(doc)]
 use footstrike_msgs::{ImpactResult, ImpactResultV2, TouchdownState, TouchdownStateV2};
-use footstrike_msgs::{ServiceNames, V1, V2, Wire};
 use iceoryx2::node::{Node, NodeCreationFailure};
 use iceoryx2::port::listener::{Listener, ListenerCreateError};
 use iceoryx2::port::notifier::{Notifier, NotifierCreateError};
@@ -215,12 +220,20 @@ pub struct DaemonPorts {
     pub v1: Lane<V1>,
     /// Version 2: `<prefix>/v2/touchdown`, `<prefix>/v2/impact`.
     pub v2: Lane<V2>,
+    /// Control requests in (`<prefix>/v2/control`).
+    pub control_subscriber: Subscriber<Ipc, ControlRequest, ()>,
+    /// Wake-ups for control requests.
+    pub control_listener: Listener<Ipc>,
+    /// Kept so the service stays open as long as the ports.
+    pub control_service: publish_subscribe::PortFactory<Ipc, ControlRequest, ()>,
+    /// See `control_service`.
+    pub control_event: event::PortFactory<Ipc>,
     /// The drop policy of both result publishers.
     pub slow_subscribers: Arc<SlowSubscribers>,
 }
 
 impl DaemonPorts {
-    /// Opens (or creates) the eight services under `names` and creates the daemon's ports,
+    /// Opens (or creates) the ten services under `names` and creates the daemon's ports,
     /// for each version: result publisher and notifier first, then the touchdown listener and
     /// last the touchdown subscriber, so that nothing arrives before it can be answered.
     ///
@@ -237,10 +250,36 @@ impl DaemonPorts {
         let v2 = Services::<V2>::open(node, names, touchdown, impact)?;
         v1.refuse_if_served(names)?;
         v2.refuse_if_served(names)?;
+        let control = ServiceLimits::CONTROL;
+        let control_service =
+            open_publish_subscribe::<ControlRequest>(node, &names.control, control)?;
+        let control_event = open_event(node, &names.control, control)?;
         let slow_subscribers = SlowSubscribers::new(slow_subscriber_timeout);
+        let v1 = v1.ports(names, touchdown, &slow_subscribers)?;
+        let v2 = v2.ports(names, touchdown, &slow_subscribers)?;
+        // Last: a control request is taken only once everything it may need exists.
+        let control_listener = control_event
+            .listener_builder()
+            .create()
+            .map_err(|source| PortError::Listener {
+                service: names.control.clone(),
+                source,
+            })?;
+        let control_subscriber = control_service
+            .subscriber_builder()
+            .buffer_size(control.subscriber_buffer)
+            .create()
+            .map_err(|source| PortError::Subscriber {
+                service: names.control.clone(),
+                source,
+            })?;
         Ok(DaemonPorts {
-            v1: v1.ports(names, touchdown, &slow_subscribers)?,
-            v2: v2.ports(names, touchdown, &slow_subscribers)?,
+            v1,
+            v2,
+            control_subscriber,
+            control_listener,
+            control_service,
+            control_event,
             slow_subscribers,
         })
     }

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use footstrike_msgs::{SourceId, StatusCode, V2, Wire};
 
 use super::bodies::Answered;
+use super::clients::ClientCounters;
 
 /// At most this many sources are tracked one by one; further sources are summed in
 /// [`Stats::other_sources`].
@@ -60,6 +61,11 @@ pub struct Stats {
     pub sources: BTreeMap<SourceId, SourceStats>,
     /// Touchdowns from sources beyond [`MAX_TRACKED_SOURCES`].
     pub other_sources: u64,
+    /// The version-2 clients with result services of their own: joined, refused, left,
+    /// gone, and their control requests (updated on the housekeeping tick and at stop).
+    pub clients: ClientCounters,
+    /// Clients served at the last housekeeping tick.
+    pub clients_served: u64,
 }
 
 impl Stats {
@@ -143,6 +149,18 @@ impl Stats {
             sequence_gaps = self.sequence_gaps(),
             sources = self.sources.len() as u64 + u64::from(self.other_sources > 0),
             dead_nodes_cleaned = self.dead_nodes_cleaned,
+            clients = self.clients_served,
+            clients_joined = self.clients.joined,
+            clients_refused = self.clients.refused,
+            clients_left = self.clients.left,
+            clients_gone = self.clients.gone,
+            foreign = self.clients.foreign,
+            unroutable = self.clients.unroutable,
+            control_requests = self.clients.requests,
+            control_refused = self.clients.requests_refused,
+            bodies_registered = self.clients.bodies_registered,
+            bodies_removed = self.clients.bodies_removed,
+            client_results_dropped = self.clients.results_dropped,
             "stats"
         );
         for (source, s) in &self.sources {
@@ -163,6 +181,12 @@ impl Stats {
             tracing::warn!(
                 dropped = self.dropped - since.dropped,
                 "results dropped for slow subscribers since the last stats (their buffers stayed full)"
+            );
+        }
+        if self.clients.results_dropped > since.clients.results_dropped {
+            tracing::warn!(
+                dropped = self.clients.results_dropped - since.clients.results_dropped,
+                "results dropped for clients whose own buffers were full since the last stats"
             );
         }
         if self.publish_failures > since.publish_failures {

@@ -12,8 +12,10 @@ use std::time::{Duration, Instant};
 use footstrike::service::ports::DaemonPorts;
 use footstrike::service::{Daemon, DaemonConfig};
 use footstrike_client::Client;
-use footstrike_msgs::service::ServiceLimits;
-use footstrike_msgs::{PING_BODY_ID, ServiceNames, StatusCode};
+use footstrike_msgs::service::{
+    ServiceLimits, open_existing_event, open_existing_publish_subscribe,
+};
+use footstrike_msgs::{ImpactResultV2, PING_BODY_ID, ServiceNames, StatusCode};
 use footstrike_testkit::ports::{RawClient, is_pong, node, source, touchdown};
 use footstrike_testkit::unique_prefix;
 
@@ -81,6 +83,9 @@ fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Recei
     ready.send(()).expect("test alive");
     // The daemon's own answers: `Pong` for a probe, the model's result for a touchdown.
     let bodies = DaemonConfig::with_prefix(&prefix).bodies;
+    // The client's own result service, opened on its first message as the daemon does.
+    let names = ServiceNames::new(&prefix);
+    let mut own = None;
     while stop.try_recv().is_err() {
         let _ = ports
             .v2
@@ -89,13 +94,24 @@ fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Recei
         while let Some(sample) = ports.v2.touchdown_subscriber.receive().expect("receive") {
             let state = *sample.payload();
             let (result, _) = bodies.answer(&state, 0);
+            let (publisher, notifier, _, _) = own.get_or_insert_with(|| {
+                let name = names.client_impact(state.client());
+                let limits = ServiceLimits::CLIENT_IMPACT;
+                let service =
+                    open_existing_publish_subscribe::<ImpactResultV2>(&node, &name, limits)
+                        .expect("the client's result service");
+                let event = open_existing_event(&node, &name, limits).expect("its event");
+                let publisher = service.publisher_builder().create().expect("publisher");
+                let notifier = event.notifier_builder().create().expect("notifier");
+                (publisher, notifier, service, event)
+            });
             if state.body_id == PING_BODY_ID {
-                ports.v2.impact_publisher.send_copy(result).expect("pong");
-                ports.v2.impact_notifier.notify().expect("notify");
+                publisher.send_copy(result).expect("pong");
+                notifier.notify().expect("notify");
             } else {
-                ports.v2.impact_notifier.notify().expect("notify");
+                notifier.notify().expect("notify");
                 thread::sleep(SAMPLE_DELAY);
-                ports.v2.impact_publisher.send_copy(result).expect("result");
+                publisher.send_copy(result).expect("result");
             }
         }
     }

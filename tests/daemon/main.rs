@@ -10,6 +10,7 @@
 
 mod util;
 
+mod clients;
 mod daemon_inprocess;
 mod daemon_process;
 mod deploy_iceoryx2_config;

@@ -176,8 +176,8 @@ fn two_clients_at_once_each_get_only_their_own_results() {
         a.lost + a.duplicates + a.unknown + b.lost + b.duplicates + b.unknown,
         0
     );
-    // Each saw the other's results while both streamed, and kept none of them.
-    assert!(a.foreign > 0 && b.foreign > 0, "{a:?} {b:?}");
+    // Neither saw any of the other's results: each has a result service of its own.
+    assert_eq!((a.foreign, b.foreign), (0, 0), "{a:?} {b:?}");
     d.stop().unwrap();
 }
 

@@ -241,7 +241,15 @@ fn assert_same<T: Debug + PartialEq>(got: &T, expected: &T) {
 
 /// `r` is, bit for bit, what `evaluate_with` computes for `state` with its options and
 /// `body`, and what `impact_result_v2` publishes for it.
+///
+/// A result on a client's own service carries the daemon's instance, and the touchdown the
+/// daemon read carried the client's id: both are set aside here.
 fn assert_is_variant_result(r: &ImpactResultV2, state: &TouchdownStateV2, body: &Body) {
+    let mut r = *r;
+    assert_eq!(r.options.client, 0, "{r:?}");
+    r.daemon = 0;
+    r.options.client = state.options.client;
+    let r = &r;
     assert_eq!(r.version, SCHEMA_VERSION_V2);
     assert_eq!((r.source, r.sequence), (state.source, state.sequence));
     assert_eq!(
@@ -646,8 +654,9 @@ fn a_version_2_service_refuses_the_version_1_payload() {
     daemon.stop().unwrap();
 }
 
-/// The slow-subscriber policy holds on version 2: a version-2 subscriber that stops reading
-/// loses results (counted as dropped) instead of stalling the clients that read.
+/// The slow-subscriber policy holds on version 2: a version-2 subscriber of the shared
+/// result service that stops reading loses results (counted as dropped) instead of stalling
+/// the clients that read.
 #[test]
 fn a_stalled_version_2_subscriber_loses_only_its_own_results() {
     let prefix = unique_prefix("stalled");
@@ -655,7 +664,11 @@ fn a_stalled_version_2_subscriber_loses_only_its_own_results() {
     let stuck = Raw::<V2>::connect(&prefix, 16);
     let body = Body::table_1();
     let src = SourceId::new(9, 0, Foot::Left);
-    stuck.ping(src); // connected; from now on it never reads
+    stuck.ping(SourceId::new(11, 0, Foot::Left)); // connected; from now on it never reads
+    // Its own touchdowns (no client id: answered on the shared service) overflow its buffer.
+    for i in 0..64 {
+        stuck.send(&v2_touchdown(SourceId::new(11, 0, Foot::Left), i));
+    }
     let mut client = Client::builder(&prefix)
         .source(src)
         .ready_timeout(LONG)

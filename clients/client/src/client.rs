@@ -5,22 +5,28 @@ use std::hash::{BuildHasher, Hasher};
 use std::marker::PhantomData;
 use std::time::{Duration, Instant};
 
-use footstrike_msgs::service::{Recheck, ServiceLimits, open_event, open_publish_subscribe};
+use std::collections::BTreeMap;
+
+use footstrike_model::{Body, BodyParameters};
+use footstrike_msgs::service::{
+    OpenErrorKind, Recheck, ServiceLimits, create_event, create_publish_subscribe, open_event,
+    open_publish_subscribe,
+};
+use footstrike_msgs::{
+    ControlRequest, ImpactResultV2, PING_BODY_ID, REGISTERED_BODY_IDS, ResultMessage, ServiceNames,
+    SourceId, StatusCode, TouchdownMessage, V2, Wire,
+};
 #[cfg(doc)]
 use footstrike_msgs::{ImpactResult, TouchdownState, TouchdownStateV2, V1};
-use footstrike_msgs::{
-    ImpactResultV2, PING_BODY_ID, ResultMessage, ServiceNames, SourceId, StatusCode,
-    TouchdownMessage, V2, Wire,
-};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
 use iceoryx2::prelude::*;
-use iceoryx2::service::port_factory::publish_subscribe;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use crate::error::{ClientError, NodeError, PortError};
+use crate::error::{BodyError, ClientError, NodeError, PortError};
 use crate::pending::{Match, Pending, Ticket};
 
 /// Sequence numbers of readiness probes start here, far above any touchdown's.
@@ -30,7 +36,9 @@ const PROBE_INTERVAL: (Duration, Duration) = (Duration::from_millis(5), Duration
 /// Most samples taken from the result buffer in one go.
 const MAX_DRAIN: usize = ServiceLimits::IMPACT.subscriber_buffer;
 /// See [`ClientBuilder::MAX_IN_FLIGHT_LIMIT`].
-const MAX_IN_FLIGHT_LIMIT: usize = ServiceLimits::IMPACT.subscriber_buffer / 2;
+const MAX_IN_FLIGHT_LIMIT: usize = ServiceLimits::CLIENT_IMPACT.subscriber_buffer / 2;
+/// Attempts at a client id whose result service does not exist yet.
+const CLIENT_ID_ATTEMPTS: usize = 16;
 
 /// One received item: what a result means for this client. `R` is the result type of the
 /// client's wire version: [`ImpactResultV2`] (the default) or [`ImpactResult`].
@@ -190,7 +198,8 @@ impl<W: Wire> ClientBuilder<W> {
         let names = ServiceNames::new(&self.prefix);
         let (touchdown_name, impact_name) =
             (W::touchdown_service(&names), W::impact_service(&names));
-        for name in [touchdown_name, impact_name] {
+        let longest = names.client_impact(u32::MAX);
+        for name in [touchdown_name, impact_name, &longest] {
             footstrike_msgs::service::service_name(name).map_err(|source| {
                 ClientError::InvalidPrefix {
                     prefix: self.prefix.clone(),
@@ -213,27 +222,36 @@ impl<W: Wire> ClientBuilder<W> {
             ServiceLimits::TOUCHDOWN,
         )?;
         let touchdown_event = open_event(&node, touchdown_name, ServiceLimits::TOUCHDOWN)?;
-        let impact =
-            open_publish_subscribe::<W::Result>(&node, impact_name, ServiceLimits::IMPACT)?;
-        let impact_event = open_event(&node, impact_name, ServiceLimits::IMPACT)?;
+        let (client_id, impact, impact_event) = if W::PER_CLIENT {
+            own_result_service::<W::Result>(&node, &names)?
+        } else {
+            (
+                0,
+                open_publish_subscribe::<W::Result>(&node, impact_name, ServiceLimits::IMPACT)?,
+                open_event(&node, impact_name, ServiceLimits::IMPACT)?,
+            )
+        };
 
         let stall_timeout = self.stall_timeout;
+        let stall_handler = move |info: &BackpressureInfo| {
+            if info.elapsed_time < stall_timeout {
+                BackpressureAction::Retry
+            } else {
+                BackpressureAction::DiscardDataAndFail
+            }
+        };
         let publisher = touchdown
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .set_backpressure_handler(move |info: &BackpressureInfo| {
-                if info.elapsed_time < stall_timeout {
-                    BackpressureAction::Retry
-                } else {
-                    BackpressureAction::DiscardDataAndFail
-                }
-            })
+            .set_backpressure_handler(stall_handler)
             .create()
             .map_err(|e| ClientError::Port(PortError::CreatePublisher(e)))?;
         let notifier = touchdown_event
             .notifier_builder()
             .create()
             .map_err(|e| ClientError::Port(PortError::CreateNotifier(e)))?;
+        // The result subscriber exists before any probe is sent, so the daemon finds it when
+        // it binds this client's id.
         let subscriber = impact
             .subscriber_builder()
             .create()
@@ -242,16 +260,47 @@ impl<W: Wire> ClientBuilder<W> {
             .listener_builder()
             .create()
             .map_err(|e| ClientError::Port(PortError::CreateListener(e)))?;
+        let control = if W::PER_CLIENT {
+            let limits = ServiceLimits::CONTROL;
+            let service = open_publish_subscribe::<ControlRequest>(&node, &names.control, limits)?;
+            let event = open_event(&node, &names.control, limits)?;
+            let publisher = service
+                .publisher_builder()
+                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                .set_backpressure_handler(stall_handler)
+                .create()
+                .map_err(|e| ClientError::Port(PortError::CreatePublisher(e)))?;
+            let notifier = event
+                .notifier_builder()
+                .create()
+                .map_err(|e| ClientError::Port(PortError::CreateNotifier(e)))?;
+            Some(ControlPorts {
+                publisher,
+                notifier,
+                _service: service,
+                _event: event,
+            })
+        } else {
+            None
+        };
 
         let source = self
             .source
             .unwrap_or_else(|| SourceId::new(random_u64() as u32, 0, Default::default()));
-        tracing::debug!(prefix = %self.prefix, %source, version = W::VERSION, "footstrike client opened");
+        tracing::debug!(
+            prefix = %self.prefix,
+            %source,
+            version = W::VERSION,
+            client = %format!("{client_id:08x}"),
+            "footstrike client opened"
+        );
         Ok(Client {
             prefix: self.prefix,
             source,
+            client_id,
             next_sequence: 0,
             max_in_flight: self.max_in_flight,
+            ready_timeout: self.ready_timeout,
             stall_timeout,
             pending: Pending::new(),
             queue: VecDeque::new(),
@@ -259,17 +308,70 @@ impl<W: Wire> ClientBuilder<W> {
             reconnecting: false,
             next_reconnect_probe: Instant::now(),
             probe_nonce: 0,
+            daemon: None,
+            refused: None,
+            bodies: BTreeMap::new(),
+            next_body_id: REGISTERED_BODY_IDS.start,
+            resync: false,
+            control_nonce: 0,
+            control_reply: None,
             stats: ClientStats::default(),
             recheck: Recheck::new(),
             last_wait_by_event: None,
             publisher,
             notifier,
+            control,
             subscriber,
             listener,
             touchdown_service: touchdown,
             node,
         })
     }
+}
+
+/// Creates this client's own result service `<prefix>/v2/impact/<id>` (and its event) under
+/// a random id; an id whose service exists already (another client's, or a squatter's) is
+/// skipped. Returns the id and the two services.
+#[allow(clippy::type_complexity)]
+fn own_result_service<R: ResultMessage>(
+    node: &Node<ipc::Service>,
+    names: &ServiceNames,
+) -> Result<
+    (
+        u32,
+        publish_subscribe::PortFactory<ipc::Service, R, ()>,
+        event::PortFactory<ipc::Service>,
+    ),
+    ClientError,
+> {
+    let limits = ServiceLimits::CLIENT_IMPACT;
+    let mut last = None;
+    for _ in 0..CLIENT_ID_ATTEMPTS {
+        let id = (random_u64() as u32).max(1);
+        let name = names.client_impact(id);
+        let service = match create_publish_subscribe::<R>(node, &name, limits) {
+            Ok(s) => s,
+            Err(e) if e.kind() == OpenErrorKind::AlreadyExists => {
+                last = Some(e);
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        match create_event(node, &name, limits) {
+            Ok(event) => return Ok((id, service, event)),
+            Err(e) if e.kind() == OpenErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Err(last.expect("at least one attempt").into())
+}
+
+/// The control publisher of a version-2 client, on `<prefix>/v2/control`.
+struct ControlPorts {
+    publisher: Publisher<ipc::Service, ControlRequest, ()>,
+    notifier: Notifier<ipc::Service>,
+    _service: publish_subscribe::PortFactory<ipc::Service, ControlRequest, ()>,
+    _event: event::PortFactory<ipc::Service>,
 }
 
 /// A connection to the footstrike daemon serving one prefix, on wire version `W`.
@@ -293,8 +395,12 @@ impl<W: Wire> ClientBuilder<W> {
 pub struct Client<W: Wire = V2> {
     prefix: String,
     source: SourceId,
+    /// The id of this client's own result service (version 2), 0 for version 1.
+    client_id: u32,
     next_sequence: u64,
     max_in_flight: usize,
+    /// See [`ClientBuilder::ready_timeout`]; also bounds a body request.
+    ready_timeout: Duration,
     /// See [`ClientBuilder::stall_timeout`].
     stall_timeout: Duration,
     pending: Pending<()>,
@@ -308,6 +414,22 @@ pub struct Client<W: Wire = V2> {
     next_reconnect_probe: Instant,
     /// Nonce of the current readiness probe, in its `capture_time_ns`.
     probe_nonce: u64,
+    /// The instance of the daemon that answered last (version 2).
+    daemon: Option<u32>,
+    /// The daemon answered the probe with `TooManyClients`: its maximum.
+    refused: Option<u64>,
+    /// The bodies this client registered, by id: registered again, with the same ids, with a
+    /// restarted daemon.
+    bodies: BTreeMap<u32, BodyParameters>,
+    /// The id the next registered body gets.
+    next_body_id: u32,
+    /// Set when a result came from another daemon instance than the last: the bodies are to
+    /// be registered again before the next touchdown is sent.
+    resync: bool,
+    /// Nonce of the control request awaiting its answer.
+    control_nonce: u64,
+    /// The answer to that request, once arrived.
+    control_reply: Option<W::Result>,
     stats: ClientStats,
     /// Re-checks after a result event that came before its sample (across the tunnel).
     recheck: Recheck,
@@ -316,6 +438,8 @@ pub struct Client<W: Wire = V2> {
     last_wait_by_event: Option<bool>,
     publisher: Publisher<ipc::Service, W::Touchdown, ()>,
     notifier: Notifier<ipc::Service>,
+    /// Version 2 only.
+    control: Option<ControlPorts>,
     subscriber: Subscriber<ipc::Service, W::Result, ()>,
     listener: Listener<ipc::Service>,
     /// The touchdown service: who subscribes to it (the daemon) after a stall.
@@ -330,6 +454,8 @@ impl<W: Wire> std::fmt::Debug for Client<W> {
             .field("prefix", &self.prefix)
             .field("version", &W::VERSION)
             .field("source", &self.source)
+            .field("client", &format_args!("{:08x}", self.client_id))
+            .field("bodies", &self.bodies.len())
             .field("next_sequence", &self.next_sequence)
             .field("in_flight", &self.pending.len())
             .field("ready", &self.ready)
@@ -364,6 +490,24 @@ impl<W: Wire> Client<W> {
     /// The source id [`Client::submit`] stamps on touchdowns.
     pub fn source(&self) -> SourceId {
         self.source
+    }
+
+    /// The id of this client's own result service, `<prefix>/v2/impact/<id>` (8 hexadecimal
+    /// digits), stamped on its touchdowns; 0 for a version-1 client, whose results come on
+    /// the shared `<prefix>/impact`.
+    pub fn client_id(&self) -> u32 {
+        self.client_id
+    }
+
+    /// The instance of the daemon that answered last (version 2; `None` before the first
+    /// answer).
+    pub fn daemon_instance(&self) -> Option<u32> {
+        self.daemon
+    }
+
+    /// The bodies this client has registered, by id.
+    pub fn bodies(&self) -> &BTreeMap<u32, BodyParameters> {
+        &self.bodies
     }
 
     /// The sequence number the next [`Client::submit`] will use.
@@ -402,6 +546,7 @@ impl<W: Wire> Client<W> {
         let start = Instant::now();
         let deadline = start + timeout;
         self.ready = false;
+        self.refused = None;
         self.probe_nonce = random_u64() | 1;
         let mut pause = PROBE_INTERVAL.0;
         let mut next_probe = start;
@@ -417,6 +562,9 @@ impl<W: Wire> Client<W> {
                 pause = (pause * 2).min(PROBE_INTERVAL.1);
             }
             self.poll()?;
+            if let Some(max_clients) = self.refused {
+                return Err(ClientError::NotServed { max_clients });
+            }
             if self.ready {
                 tracing::debug!(prefix = %self.prefix, elapsed = ?start.elapsed(), "daemon ready");
                 return Ok(());
@@ -457,10 +605,11 @@ impl<W: Wire> Client<W> {
     /// [`Client::submit`]; a `(source, sequence)` already in flight is refused
     /// ([`ClientError::SequenceInFlight`]).
     pub fn submit_raw(&mut self, state: impl Into<W::Touchdown>) -> Result<Ticket, ClientError> {
-        let state = state.into();
+        let mut state = state.into();
         if state.body_id() == PING_BODY_ID {
             return Err(ClientError::ReservedBodyId);
         }
+        state.set_client(self.client_id);
         if !self.ready {
             if !self.reconnecting {
                 return Err(ClientError::NotReady);
@@ -469,6 +618,9 @@ impl<W: Wire> Client<W> {
             if !self.ready {
                 return Err(ClientError::Disconnected);
             }
+        }
+        if self.resync {
+            self.register_again()?;
         }
         if self.pending.len() >= self.max_in_flight {
             return Err(ClientError::InFlightLimit {
@@ -646,11 +798,12 @@ impl<W: Wire> Client<W> {
     }
 
     fn send_probe(&mut self) -> Result<(), ClientError> {
-        let probe = W::Touchdown::probe(
+        let mut probe = W::Touchdown::probe(
             self.source,
             PROBE_SEQUENCE_BASE + self.stats.probes,
             self.probe_nonce,
         );
+        probe.set_client(self.client_id);
         self.publish(probe)?;
         self.stats.probes += 1;
         Ok(())
@@ -681,7 +834,9 @@ impl<W: Wire> Client<W> {
     }
 
     fn classify(&mut self, r: W::Result) {
-        if r.status() == StatusCode::Pong as u32 {
+        self.note_daemon(r.daemon());
+        let status = r.status_code();
+        if status == Some(StatusCode::Pong) {
             if r.source() == self.source && r.capture_time_ns() == self.probe_nonce {
                 if self.reconnecting {
                     tracing::info!(prefix = %self.prefix, "daemon answering again");
@@ -689,6 +844,22 @@ impl<W: Wire> Client<W> {
                 self.ready = true;
                 self.reconnecting = false;
             }
+            return;
+        }
+        if status == Some(StatusCode::TooManyClients)
+            && r.source() == self.source
+            && r.capture_time_ns() == self.probe_nonce
+        {
+            self.refused = Some(r.error_value() as u64);
+            return;
+        }
+        if self.control_nonce != 0
+            && r.capture_time_ns() == self.control_nonce
+            && r.source() == SourceId::default()
+            && r.sequence() == 0
+            && is_control_answer(status)
+        {
+            self.control_reply = Some(r);
             return;
         }
         match self.pending.on_result(&r) {
@@ -714,6 +885,110 @@ impl<W: Wire> Client<W> {
         }
     }
 
+    /// Records the instance of the daemon that sent a result (0: none, a shared service); a
+    /// change means the daemon restarted and has forgotten this client's bodies.
+    fn note_daemon(&mut self, instance: u32) {
+        if instance == 0 {
+            return;
+        }
+        match self.daemon {
+            Some(d) if d == instance => {}
+            Some(d) => {
+                tracing::warn!(
+                    prefix = %self.prefix,
+                    before = %format!("{d:08x}"),
+                    now = %format!("{instance:08x}"),
+                    bodies = self.bodies.len() as u64,
+                    "the daemon restarted; registering this client's bodies again"
+                );
+                self.daemon = Some(instance);
+                self.resync = !self.bodies.is_empty();
+            }
+            None => self.daemon = Some(instance),
+        }
+    }
+
+    /// After a daemon restart: registers every body again under its id, before any further
+    /// touchdown is sent.
+    fn register_again(&mut self) -> Result<(), ClientError> {
+        let bodies: Vec<(u32, BodyParameters)> =
+            self.bodies.iter().map(|(id, p)| (*id, *p)).collect();
+        for (id, params) in bodies {
+            let request = ControlRequest::register_body(self.client_id, id, 0, &params);
+            if let Err(e) = self.control_request(request, StatusCode::BodyRegistered) {
+                return Err(ClientError::Resync(Box::new(e)));
+            }
+        }
+        self.resync = false;
+        tracing::info!(prefix = %self.prefix, bodies = self.bodies.len() as u64, "bodies registered again");
+        Ok(())
+    }
+
+    /// Publishes `request` with a fresh nonce on the control service and waits up to the
+    /// ready timeout for its answer; `Ok` when the answer's status is `accepted`.
+    fn control_request(
+        &mut self,
+        mut request: ControlRequest,
+        accepted: StatusCode,
+    ) -> Result<W::Result, BodyError> {
+        if !self.ready {
+            return Err(ClientError::NotReady.into());
+        }
+        let Some(control) = &self.control else {
+            return Err(ClientError::NotReady.into());
+        };
+        self.control_nonce = random_u64() | 1;
+        self.control_reply = None;
+        request.nonce = self.control_nonce;
+        let sample = control
+            .publisher
+            .loan_uninit()
+            .map_err(|e| ClientError::Port(PortError::Loan(e)))?;
+        match sample.write_payload(request).send() {
+            Ok(0) => {
+                self.start_reconnecting();
+                return Err(ClientError::Disconnected.into());
+            }
+            Ok(_) => {}
+            Err(e) => return Err(ClientError::Port(PortError::Send(e)).into()),
+        }
+        control
+            .notifier
+            .notify()
+            .map_err(|e| ClientError::Port(PortError::Notify(e)))?;
+        let timeout = self.ready_timeout;
+        let deadline = Instant::now() + timeout;
+        let reply = loop {
+            self.poll()?;
+            if let Some(r) = self.control_reply.take() {
+                break r;
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                self.control_nonce = 0;
+                return Err(BodyError::NoAnswer { timeout });
+            }
+            self.wait_event(deadline - now)?;
+        };
+        self.control_nonce = 0;
+        match reply.status_code() {
+            Some(code) if code == accepted => Ok(reply),
+            code => {
+                let code = code.unwrap_or(StatusCode::Internal);
+                Err(BodyError::Refused {
+                    code,
+                    index: reply.error_index(),
+                    value: reply.error_value(),
+                    message: footstrike_msgs::json::status_message(
+                        code,
+                        reply.error_index(),
+                        reply.error_value(),
+                    ),
+                })
+            }
+        }
+    }
+
     fn push_lost(&mut self, lost: Vec<(Ticket, ())>) {
         for (ticket, ()) in lost {
             tracing::warn!(source = %ticket.source, sequence = ticket.sequence, "result lost");
@@ -732,6 +1007,77 @@ impl<W: Wire> Client<W> {
         self.last_wait_by_event = Some(by_event);
         Ok(())
     }
+}
+
+impl Client<V2> {
+    /// Registers `body` with the daemon for this client and returns its id, to put in
+    /// `body_id` of this client's touchdowns. The id is this client's only: another client's
+    /// touchdowns cannot use it, nor can another client change or remove it. The daemon
+    /// keeps it until [`Client::remove_body`], the client's goodbye (dropping it) or its
+    /// death; after a daemon restart the client registers it again, under the same id, by
+    /// itself before its next touchdown.
+    ///
+    /// Waits up to the ready timeout for the daemon's answer. Refused ([`BodyError::Refused`])
+    /// when the client has the daemon's maximum of bodies (`TooManyBodies`) or the daemon does
+    /// not serve it (`TooManyClients`).
+    pub fn register_body(&mut self, body: &Body) -> Result<u32, BodyError> {
+        self.register_parameters(body.params())
+    }
+
+    /// As [`Client::register_body`] for parameters not checked by this process: the daemon
+    /// checks them as `--params` does and refuses a body that is not physical with
+    /// `InvalidBody`, naming the parameter (`index` in Table 1's order) and its value.
+    pub fn register_parameters(&mut self, params: &BodyParameters) -> Result<u32, BodyError> {
+        let id = self.next_body_id;
+        let request = ControlRequest::register_body(self.client_id, id, 0, params);
+        self.control_request(request, StatusCode::BodyRegistered)?;
+        self.next_body_id += 1;
+        self.bodies.insert(id, *params);
+        Ok(id)
+    }
+
+    /// Removes the body `id` this client registered. The client forgets it at once (it is not
+    /// registered again after a restart); the daemon refuses with `InvalidBodyId` an id it
+    /// does not hold for this client.
+    pub fn remove_body(&mut self, id: u32) -> Result<(), BodyError> {
+        self.bodies.remove(&id);
+        let request = ControlRequest::remove_body(self.client_id, id, 0);
+        self.control_request(request, StatusCode::BodyRemoved)?;
+        Ok(())
+    }
+}
+
+impl<W: Wire> Drop for Client<W> {
+    /// Says goodbye (version 2): the daemon forgets this client and its bodies at once
+    /// rather than at its next cleanup. Best effort; nothing waits for an answer.
+    fn drop(&mut self) {
+        if let Some(control) = &self.control
+            && self.ready
+            && let Ok(sample) = control.publisher.loan_uninit()
+        {
+            let goodbye = ControlRequest::goodbye(self.client_id, 0);
+            if sample.write_payload(goodbye).send().is_ok() {
+                let _ = control.notifier.notify();
+            }
+        }
+    }
+}
+
+/// Whether `status` answers a control request.
+fn is_control_answer(status: Option<StatusCode>) -> bool {
+    matches!(
+        status,
+        Some(
+            StatusCode::BodyRegistered
+                | StatusCode::BodyRemoved
+                | StatusCode::InvalidBody
+                | StatusCode::TooManyBodies
+                | StatusCode::InvalidBodyId
+                | StatusCode::TooManyClients
+                | StatusCode::InvalidRequest
+                | StatusCode::ForeignClient
+        )
+    )
 }
 
 /// A random number from the standard library's randomly keyed hasher, mixed with the time and

@@ -79,6 +79,74 @@ pub enum ClientError {
     Node(NodeError),
     /// An iceoryx2 port call failed (creating a port, loaning, sending, receiving, waiting).
     Port(PortError),
+    /// The daemon answered the readiness probe but does not serve this client: it serves its
+    /// maximum of clients (`[clients] max_clients`).
+    NotServed {
+        /// The daemon's maximum.
+        max_clients: u64,
+    },
+    /// After a daemon restart the client could not register its bodies again (see
+    /// [`BodyError`]); the touchdown was not sent. The next submit tries again.
+    Resync(Box<BodyError>),
+}
+
+/// Why [`Client::register_body`](crate::Client::register_body) or
+/// [`Client::remove_body`](crate::Client::remove_body) failed.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum BodyError {
+    /// The daemon refused the request: `code` is `InvalidBody` (a parameter is not physical:
+    /// `index` in Table 1's order, its `value`), `TooManyBodies` (`value` the maximum),
+    /// `InvalidBodyId`, `TooManyClients` or `InvalidRequest`; `message` words it.
+    Refused {
+        /// The status of the daemon's answer.
+        code: footstrike_msgs::StatusCode,
+        /// Its `error_index`.
+        index: u32,
+        /// Its `error_value`.
+        value: f64,
+        /// What it means, as [`footstrike_msgs::json::status_message`] words it.
+        message: String,
+    },
+    /// No answer within the timeout.
+    NoAnswer {
+        /// How long the client waited.
+        timeout: Duration,
+    },
+    /// The client itself failed (not ready, daemon gone, port errors).
+    Client(ClientError),
+}
+
+impl From<ClientError> for BodyError {
+    fn from(e: ClientError) -> Self {
+        BodyError::Client(e)
+    }
+}
+
+impl fmt::Display for BodyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BodyError::Refused { code, message, .. } => {
+                write!(f, "the daemon refused the body ({code:?}): {message}")
+            }
+            BodyError::NoAnswer { timeout } => {
+                write!(
+                    f,
+                    "no answer from the daemon to a body request within {timeout:?}"
+                )
+            }
+            BodyError::Client(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for BodyError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            BodyError::Client(e) => Some(e),
+            _ => None,
+        }
+    }
 }
 
 /// Why the client's iceoryx2 node could not be created.
@@ -240,6 +308,15 @@ impl fmt::Display for ClientError {
                 Ok(())
             }
             ClientError::Port(e) => write!(f, "{e}"),
+            ClientError::NotServed { max_clients } => write!(
+                f,
+                "the daemon serves its maximum of {max_clients} clients and refused this one \
+                 (raise [clients] max_clients in its configuration)"
+            ),
+            ClientError::Resync(e) => write!(
+                f,
+                "the daemon restarted and this client's bodies could not be registered again: {e}"
+            ),
         }
     }
 }

@@ -46,7 +46,7 @@ mod error;
 pub mod pending;
 
 pub use client::{Client, ClientBuilder, ClientStats, Reply};
-pub use error::{ClientError, NodeError, PortError};
+pub use error::{BodyError, ClientError, NodeError, PortError};
 pub use footstrike_msgs;
 pub use pending::{Match, Pending, Ticket};
 

@@ -224,7 +224,7 @@ fn a_skipped_result_is_reported_lost_before_the_next_one() {
 }
 
 #[test]
-fn duplicates_and_other_clients_results_are_told_apart() {
+fn duplicates_are_told_apart_and_other_clients_results_never_arrive() {
     let p = unique_prefix("duplicates");
     let echo = start_echo(
         &p,
@@ -253,11 +253,12 @@ fn duplicates_and_other_clients_results_are_told_apart() {
     assert!(matches!(&from_a[2], Reply::Duplicate(r) if r.sequence == 1));
     assert!(matches!(&from_a[3], Reply::Result(r) if r.sequence == 2));
     assert_eq!(a.stats().duplicates, 1);
-    // b saw all of a's results and kept none of them.
+    // b never received any of a's results: each client has a result service of its own.
     let r = b.evaluate(touchdown(0.9), T).unwrap();
     assert_eq!((r.source, r.sequence, r.cmske_ratio), (b.source(), 0, 0.9));
     assert_eq!(b.try_recv().unwrap(), None);
-    assert_eq!(b.stats().foreign, 4);
+    assert_eq!(b.stats().foreign, 0);
+    assert_ne!(a.client_id(), b.client_id());
     echo.stop();
 }
 

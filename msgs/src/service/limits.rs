@@ -31,4 +31,23 @@ impl ServiceLimits {
         subscriber_buffer: 1024,
         max_nodes: 32,
     };
+    /// `<prefix>/v2/impact/<client>`: the daemon publishes one client's results, that client
+    /// subscribes. Created by the client; at most two nodes (the client's and the daemon's),
+    /// so no third process can open it and read them. Two publishers and two subscribers
+    /// leave room for the zenoh tunnel's ports on a remote client's host, which the tunnel
+    /// opens from its own node in place of the daemon's.
+    pub const CLIENT_IMPACT: ServiceLimits = ServiceLimits {
+        max_publishers: 2,
+        max_subscribers: 2,
+        subscriber_buffer: 1024,
+        max_nodes: 2,
+    };
+    /// `<prefix>/v2/control`: every version-2 client publishes (as many as may publish
+    /// touchdowns), the daemon subscribes.
+    pub const CONTROL: ServiceLimits = ServiceLimits {
+        max_publishers: 16,
+        max_subscribers: 4,
+        subscriber_buffer: 16,
+        max_nodes: 32,
+    };
 }

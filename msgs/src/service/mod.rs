@@ -12,10 +12,17 @@
 //! | `<prefix>/v2/touchdown` | event | "a touchdown was published" |
 //! | `<prefix>/v2/impact` | publish-subscribe | [`ImpactResultV2`](crate::ImpactResultV2) |
 //! | `<prefix>/v2/impact` | event | "a result was published" |
+//! | `<prefix>/v2/impact/<client>` | publish-subscribe | [`ImpactResultV2`](crate::ImpactResultV2): one client's results and control answers |
+//! | `<prefix>/v2/impact/<client>` | event | "a result was published" |
+//! | `<prefix>/v2/control` | publish-subscribe | [`ControlRequest`](crate::ControlRequest) |
+//! | `<prefix>/v2/control` | event | "a request was published" |
 //!
 //! Each version has services of its own (iceoryx2 checks the payload type on open), with the
 //! same [`ServiceLimits`] as version 1: the touchdown limits for both touchdown services, the
-//! result limits for both result services.
+//! result limits for both result services. A client's own result service,
+//! `<prefix>/v2/impact/<client>`, is created by that client with
+//! [`ServiceLimits::CLIENT_IMPACT`] (two nodes at most: the client's and the daemon's) and
+//! opened, never created, by the daemon.
 //!
 //! iceoryx2 keeps publish-subscribe and event services apart by messaging pattern, so each
 //! pub/sub service and its wake-up event share one name.
@@ -36,5 +43,8 @@ pub mod recheck;
 
 pub use limits::ServiceLimits;
 pub use names::{DEFAULT_PREFIX, ServiceNames};
-pub use open::{OpenError, OpenErrorKind, open_event, open_publish_subscribe, service_name};
+pub use open::{
+    OpenError, OpenErrorKind, create_event, create_publish_subscribe, open_event,
+    open_existing_event, open_existing_publish_subscribe, open_publish_subscribe, service_name,
+};
 pub use recheck::Recheck;

@@ -13,8 +13,10 @@ pub struct ServiceNames {
     pub impact: String,
     /// Version-2 touchdown states: `<prefix>/v2/touchdown`.
     pub touchdown_v2: String,
-    /// Version-2 impact results: `<prefix>/v2/impact`.
+    /// Version-2 impact results of touchdowns without a client id: `<prefix>/v2/impact`.
     pub impact_v2: String,
+    /// Version-2 control requests, clients to daemon: `<prefix>/v2/control`.
+    pub control: String,
 }
 
 impl ServiceNames {
@@ -26,16 +28,26 @@ impl ServiceNames {
             impact: format!("{prefix}/impact"),
             touchdown_v2: format!("{prefix}/v2/touchdown"),
             impact_v2: format!("{prefix}/v2/impact"),
+            control: format!("{prefix}/v2/control"),
         }
     }
 
-    /// Every name, the longest first: `<prefix>/v2/touchdown`, then the others.
-    pub fn all(&self) -> [&str; 4] {
+    /// The result service of the version-2 client `client`: `<prefix>/v2/impact/<client>`,
+    /// the id as 8 hexadecimal digits.
+    pub fn client_impact(&self, client: u32) -> String {
+        format!("{}/{client:08x}", self.impact_v2)
+    }
+
+    /// Every fixed name and the longest per-client one, the longest first:
+    /// `<prefix>/v2/impact/<client>`, then the others.
+    pub fn all(&self) -> [String; 6] {
         [
-            &self.touchdown_v2,
-            &self.impact_v2,
-            &self.touchdown,
-            &self.impact,
+            self.client_impact(u32::MAX),
+            self.touchdown_v2.clone(),
+            self.control.clone(),
+            self.impact_v2.clone(),
+            self.touchdown.clone(),
+            self.impact.clone(),
         ]
     }
 }
@@ -57,6 +69,8 @@ mod tests {
         assert_eq!(n.impact, "lab3/impact");
         assert_eq!(n.touchdown_v2, "lab3/v2/touchdown");
         assert_eq!(n.impact_v2, "lab3/v2/impact");
+        assert_eq!(n.control, "lab3/v2/control");
+        assert_eq!(n.client_impact(0xab), "lab3/v2/impact/000000ab");
         assert_eq!(ServiceNames::default().impact, "footstrike/impact");
         let longest = n.all().iter().map(|s| s.len()).max();
         assert_eq!(longest, Some(n.all()[0].len()));

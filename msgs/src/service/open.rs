@@ -40,6 +40,11 @@ pub enum OpenErrorKind {
     TooManyNodes,
     /// The service is corrupted or being removed (a crashed process left it behind).
     Corrupted,
+    /// [`create_publish_subscribe`], [`create_event`]: the service exists already (another
+    /// process created it, perhaps to read what this one would receive).
+    AlreadyExists,
+    /// [`open_existing_publish_subscribe`], [`open_existing_event`]: no such service.
+    DoesNotExist,
     /// Anything else iceoryx2 reports (interrupted, internal failure, ...).
     Other,
 }
@@ -65,6 +70,8 @@ impl OpenErrorKind {
             OpenErrorKind::Corrupted => {
                 "the service is corrupted or being removed (a crashed process left it behind)"
             }
+            OpenErrorKind::AlreadyExists => "the service exists already",
+            OpenErrorKind::DoesNotExist => "no such service",
             OpenErrorKind::Other => "iceoryx2 failure",
         }
     }
@@ -150,9 +157,11 @@ fn publish_subscribe_kind(e: &PublishSubscribeOpenOrCreateError) -> OpenErrorKin
             O::InsufficientPermissions => OpenErrorKind::PermissionDenied,
             O::ExceedsMaxNumberOfNodes => OpenErrorKind::TooManyNodes,
             O::ServiceInCorruptedState | O::IsMarkedForDestruction => OpenErrorKind::Corrupted,
+            O::DoesNotExist => OpenErrorKind::DoesNotExist,
             _ => OpenErrorKind::Other,
         },
         PublishSubscribeOpenOrCreateError::PublishSubscribeCreateError(c) => match c {
+            C::AlreadyExists | C::IsBeingCreatedByAnotherInstance => OpenErrorKind::AlreadyExists,
             C::HangsInCreation => OpenErrorKind::SharedMemoryUnavailable,
             C::InsufficientPermissions => OpenErrorKind::PermissionDenied,
             C::ServiceInCorruptedState => OpenErrorKind::Corrupted,
@@ -181,9 +190,11 @@ fn event_kind(e: &EventOpenOrCreateError) -> OpenErrorKind {
             O::InsufficientPermissions => OpenErrorKind::PermissionDenied,
             O::ExceedsMaxNumberOfNodes => OpenErrorKind::TooManyNodes,
             O::ServiceInCorruptedState => OpenErrorKind::Corrupted,
+            O::DoesNotExist => OpenErrorKind::DoesNotExist,
             _ => OpenErrorKind::Other,
         },
         EventOpenOrCreateError::EventCreateError(c) => match c {
+            C::AlreadyExists | C::IsBeingCreatedByAnotherInstance => OpenErrorKind::AlreadyExists,
             C::InsufficientPermissions => OpenErrorKind::PermissionDenied,
             C::ServiceInCorruptedState => OpenErrorKind::Corrupted,
             _ => OpenErrorKind::Other,
@@ -245,6 +256,111 @@ pub fn open_event(
             service: name.to_owned(),
             kind: event_kind(&e),
             source: OpenErrorSource::Event(e),
+        })
+}
+
+/// Creates the publish-subscribe service `name` with `limits` (as [`open_publish_subscribe`]),
+/// failing with [`OpenErrorKind::AlreadyExists`] when it exists: for a service whose creator
+/// must be the only one to have chosen its settings (a client's own result service).
+pub fn create_publish_subscribe<T>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, OpenError>
+where
+    T: std::fmt::Debug + ZeroCopySend + 'static,
+{
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
+        .max_nodes(limits.max_nodes)
+        .history_size(0)
+        .enable_safe_overflow(false)
+        .create()
+        .map_err(|e| {
+            let e = PublishSubscribeOpenOrCreateError::PublishSubscribeCreateError(e);
+            OpenError {
+                service: name.to_owned(),
+                kind: publish_subscribe_kind(&e),
+                source: OpenErrorSource::PublishSubscribe(e),
+            }
+        })
+}
+
+/// Opens the existing publish-subscribe service `name`, which must offer `limits`; fails with
+/// [`OpenErrorKind::DoesNotExist`] rather than create it.
+pub fn open_existing_publish_subscribe<T>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, OpenError>
+where
+    T: std::fmt::Debug + ZeroCopySend + 'static,
+{
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
+        .max_nodes(limits.max_nodes)
+        .history_size(0)
+        .enable_safe_overflow(false)
+        .open()
+        .map_err(|e| {
+            let e = PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e);
+            OpenError {
+                service: name.to_owned(),
+                kind: publish_subscribe_kind(&e),
+                source: OpenErrorSource::PublishSubscribe(e),
+            }
+        })
+}
+
+/// Creates the event service `name` paired with the pub/sub service of `limits` (as
+/// [`open_event`]); [`OpenErrorKind::AlreadyExists`] when it exists.
+pub fn create_event(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<event::PortFactory<ipc::Service>, OpenError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(limits.max_publishers)
+        .max_listeners(limits.max_subscribers)
+        .max_nodes(limits.max_nodes)
+        .create()
+        .map_err(|e| {
+            let e = EventOpenOrCreateError::EventCreateError(e);
+            OpenError {
+                service: name.to_owned(),
+                kind: event_kind(&e),
+                source: OpenErrorSource::Event(e),
+            }
+        })
+}
+
+/// Opens the existing event service `name` paired with the pub/sub service of `limits`;
+/// [`OpenErrorKind::DoesNotExist`] rather than create it.
+pub fn open_existing_event(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<event::PortFactory<ipc::Service>, OpenError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(limits.max_publishers)
+        .max_listeners(limits.max_subscribers)
+        .max_nodes(limits.max_nodes)
+        .open()
+        .map_err(|e| {
+            let e = EventOpenOrCreateError::EventOpenError(e);
+            OpenError {
+                service: name.to_owned(),
+                kind: event_kind(&e),
+                source: OpenErrorSource::Event(e),
+            }
         })
 }
 

@@ -285,9 +285,31 @@ impl StandIn {
                 .unwrap();
             let subscriber = services.touchdown.subscriber_builder().create().unwrap();
             ready_tx.send(()).unwrap();
-            let publish = |r: W::Result| {
-                publisher.send_copy(r).unwrap();
-                notifier.notify().unwrap();
+            let names = ServiceNames::new(&prefix);
+            // A version-2 client's own result service, opened on its first message, as the
+            // daemon does (without the daemon's ownership check).
+            let mut own = std::collections::HashMap::new();
+            let mut publish = |client: u32, r: W::Result| {
+                if client == 0 {
+                    publisher.send_copy(r).unwrap();
+                    notifier.notify().unwrap();
+                    return;
+                }
+                let (p, n, _, _) = own.entry(client).or_insert_with(|| {
+                    let name = names.client_impact(client);
+                    let limits = footstrike_msgs::service::ServiceLimits::CLIENT_IMPACT;
+                    let service = footstrike_msgs::service::open_existing_publish_subscribe::<
+                        W::Result,
+                    >(&node, &name, limits)
+                    .expect("the client's result service");
+                    let event = footstrike_msgs::service::open_existing_event(&node, &name, limits)
+                        .expect("the client's result event");
+                    let p = service.publisher_builder().create().unwrap();
+                    let n = event.notifier_builder().create().unwrap();
+                    (p, n, service, event)
+                });
+                p.send_copy(r).unwrap();
+                n.notify().unwrap();
             };
             while !flag.load(Ordering::Relaxed) {
                 listener
@@ -297,14 +319,15 @@ impl StandIn {
                     let s = *sample.payload();
                     drop(sample);
                     if s.is_probe() {
-                        publish(s.pong(0));
+                        publish(s.client(), s.pong(0));
                         continue;
                     }
                     for r in answer(&s) {
-                        publish(r);
+                        publish(s.client(), r);
                     }
                 }
             }
+            drop(own);
         });
         ready_rx
             .recv_timeout(Duration::from_secs(10))
