@@ -1,7 +1,8 @@
 //! `footstrike-replay`: replays recorded gaits through the running footstrike daemon.
 //!
 //! ```text
-//! footstrike-replay TRIAL.toml [--prefix P] [--speed 1|0] [--json]   replay a trial
+//! footstrike-replay TRIAL.toml [--prefix P] [--speed 1|0] [--json]   replay a trial (registers
+//!                                                                    the subject's body)
 //! footstrike-replay RECORDING.jsonl|RECORDING.bin [...]              replay a recording
 //! footstrike-replay record TRIAL.toml -o OUT.bin                     record a trial's states
 //! footstrike-replay body TRIAL.toml [--id N]                         the subject's body set
@@ -16,6 +17,7 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 use footstrike_mocap::inspect::{Options as InspectOptions, inspect};
+use footstrike_model::BodyParameters;
 use footstrike_msgs::ModelOptions;
 use footstrike_msgs::service::DEFAULT_PREFIX;
 use footstrike_replay::manifest::{Ids, ModelSection};
@@ -104,6 +106,11 @@ struct ReplayArgs {
     /// Seconds to wait for the last results after the last touchdown.
     #[arg(long, default_value_t = 5.0)]
     result_timeout: f64,
+    /// Evaluate with the daemon's configured body (the manifest's `ids.body_id`, else its
+    /// default) rather than register the subject's scaled body. A manifest that names a
+    /// `body_id` uses that set without this flag too.
+    #[arg(long)]
+    daemon_body: bool,
     /// The model's variant, over the manifest's `[model]`.
     #[command(flatten)]
     model: ModelFlags,
@@ -152,9 +159,13 @@ impl ModelFlags {
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
-/// The items of a trial manifest or a recording, its ids, its name and its `[model]` (empty
-/// for a recording).
-fn load_items(path: &Path) -> Result<(Vec<Item>, Ids, String, ModelSection)> {
+/// What a replay input holds: the items, the ids, a name, the `[model]` section (empty for
+/// a recording) and the subject's scaled body (a trial manifest only).
+type Loaded = (Vec<Item>, Ids, String, ModelSection, Option<BodyParameters>);
+
+/// The items of a trial manifest or a recording, its ids, its name, its `[model]` and its
+/// subject's scaled body.
+fn load_items(path: &Path) -> Result<Loaded> {
     if path.extension().is_some_and(|e| e == "toml") {
         let trial = Trial::load(path)?;
         for p in &trial.problems {
@@ -162,7 +173,8 @@ fn load_items(path: &Path) -> Result<(Vec<Item>, Ids, String, ModelSection)> {
         }
         let m = &trial.manifest.manifest;
         let (ids, name, model) = (m.ids, m.name.clone(), m.model);
-        Ok((from_trial(&trial), ids, name, model))
+        let body = scaled_body(m.subject.mass_kg, m.subject.height_m)?;
+        Ok((from_trial(&trial), ids, name, model, Some(body)))
     } else {
         let rec = read_recording(path)?;
         Ok((
@@ -170,6 +182,7 @@ fn load_items(path: &Path) -> Result<(Vec<Item>, Ids, String, ModelSection)> {
             Ids::default(),
             path.display().to_string(),
             ModelSection::default(),
+            None,
         ))
     }
 }
@@ -191,11 +204,14 @@ fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
         )
         .into());
     }
-    let (items, ids, name, section) = load_items(&input)?;
+    let (items, ids, name, section, subject_body) = load_items(&input)?;
+    // The subject's body, registered by this client, unless the daemon's is asked for.
+    let body = subject_body.filter(|_| !a.daemon_body && ids.body_id == 0);
     // The flags override the manifest, which overrides the paper's model.
     let model = a.model.over(section.over(ModelOptions::PAPER));
     let opts = Options {
         model,
+        body,
         prefix: a.prefix,
         speed: a.speed,
         ready_timeout: seconds("ready-timeout", a.ready_timeout)?,

@@ -8,12 +8,19 @@
 //! (`submit_raw`), at the recorded timing scaled by `speed` (0: as fast as possible). Replies
 //! are matched by `(source, sequence)`; every item ends with a result or an explicit error
 //! (no state, result lost, no answer within the timeout).
+//!
+//! With [`Options::body`] the client registers that body with the daemon after the handshake
+//! and every touchdown names it: the daemon evaluates with the subject's body without a
+//! configuration file or a restart, and the body is this client's only (another client can
+//! neither use nor change it). After a daemon restart the client registers it again by
+//! itself before its next touchdown.
 
 use std::collections::HashMap;
 use std::io::Write;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use footstrike_client::{Client, ClientError, Reply, Ticket};
+use footstrike_client::{BodyError, Client, ClientError, Reply, Ticket};
+use footstrike_model::BodyParameters;
 use footstrike_msgs::{
     Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownState, TouchdownStateV2, V2,
 };
@@ -36,6 +43,43 @@ pub struct Options {
     pub progress: bool,
     /// The variant of the model every touchdown asks for.
     pub model: ModelOptions,
+    /// A body to register with the daemon and evaluate every touchdown with (the subject's
+    /// scaled body); `None`: each touchdown names its own `body_id`, a set of the daemon's
+    /// configuration (0: its default).
+    pub body: Option<BodyParameters>,
+}
+
+/// Why a replay could not run.
+#[derive(Debug)]
+pub enum ReplayError {
+    /// Connecting, sending or receiving failed.
+    Client(ClientError),
+    /// The daemon refused the body of [`Options::body`] (or did not answer).
+    Body(BodyError),
+}
+
+impl From<ClientError> for ReplayError {
+    fn from(e: ClientError) -> Self {
+        ReplayError::Client(e)
+    }
+}
+
+impl std::fmt::Display for ReplayError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReplayError::Client(e) => write!(f, "{e}"),
+            ReplayError::Body(e) => write!(f, "registering the subject's body: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReplayError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReplayError::Client(e) => Some(e),
+            ReplayError::Body(e) => Some(e),
+        }
+    }
 }
 
 /// What became of one item.
@@ -55,10 +99,10 @@ fn unix_ns() -> u64 {
 
 /// Publishes `items` and returns one outcome per item, in order. `ids.pipeline == 0` picks a
 /// pipeline number from the process id and the clock.
-pub fn replay(items: &[Item], ids: Ids, opts: &Options) -> Result<Vec<Outcome>, ClientError> {
+pub fn replay(items: &[Item], ids: Ids, opts: &Options) -> Result<Vec<Outcome>, ReplayError> {
     let mut session = Session::connect(items, ids, opts)?;
     session.stream(items)?;
-    session.finish()
+    Ok(session.finish()?)
 }
 
 /// One replay in progress: the connected client and what became of each item so far.
@@ -75,21 +119,27 @@ struct Session<'a> {
     waiting: HashMap<Ticket, usize>,
     /// The next sequence number per source.
     next_seq: HashMap<SourceId, u64>,
+    /// The id of the registered [`Options::body`], put in every touchdown.
+    body_id: Option<u32>,
 }
 
 impl<'a> Session<'a> {
-    /// Picks the pipeline number, connects (the readiness handshake) and records the items
-    /// that have no state as errors.
-    fn connect(items: &[Item], ids: Ids, opts: &'a Options) -> Result<Self, ClientError> {
+    /// Picks the pipeline number, connects (the readiness handshake), registers the body of
+    /// the options if any, and records the items that have no state as errors.
+    fn connect(items: &[Item], ids: Ids, opts: &'a Options) -> Result<Self, ReplayError> {
         let pipeline = if ids.pipeline != 0 {
             ids.pipeline
         } else {
             (std::process::id() ^ (unix_ns() as u32)).max(1)
         };
-        let client = Client::builder(&opts.prefix)
+        let mut client = Client::builder(&opts.prefix)
             .source(SourceId::new(pipeline, ids.subject, Foot::Unknown))
             .ready_timeout(opts.ready_timeout)
             .connect()?;
+        let body_id = match &opts.body {
+            Some(p) => Some(client.register_parameters(p).map_err(ReplayError::Body)?),
+            None => None,
+        };
         let outcomes = items
             .iter()
             .map(|it| it.state.as_ref().err().map(|e| Outcome::Error(e.clone())))
@@ -102,6 +152,7 @@ impl<'a> Session<'a> {
             outcomes,
             waiting: HashMap::new(),
             next_seq: HashMap::new(),
+            body_id,
         })
     }
 
@@ -153,6 +204,9 @@ impl<'a> Session<'a> {
         s.sequence = *seq;
         *seq += 1;
         s.capture_time_ns = unix_ns();
+        if let Some(id) = self.body_id {
+            s.body_id = id;
+        }
         let s = TouchdownStateV2::from(s).with_options(self.opts.model);
         loop {
             match self.client.submit_raw(s) {

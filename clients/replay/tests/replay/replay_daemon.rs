@@ -31,6 +31,7 @@ fn options(prefix: &str) -> Options {
         result_timeout: Duration::from_secs(20),
         progress: false,
         model: footstrike_msgs::ModelOptions::PAPER,
+        body: None,
     }
 }
 
@@ -145,6 +146,90 @@ fn a_scaled_body_set_is_used_when_the_manifest_names_it() {
     daemon.stop().unwrap();
 }
 
+/// Against a daemon with its default configuration, a replay that registers the subject's
+/// scaled body gets that body's numbers, bit for bit, for every touchdown, and the daemon
+/// forgets the body when the replay ends; the binary does it by itself for a trial manifest.
+#[test]
+fn a_replay_registers_the_subjects_body_with_a_default_daemon() {
+    let prefix = unique_prefix("register");
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let manifest = gait("fukuchi2017-running/RBDS001runT25.toml");
+    let trial = Trial::load(&manifest).unwrap();
+    let s = &trial.manifest.manifest.subject;
+    let p = scaled_body(s.mass_kg, s.height_m).unwrap();
+    let scaled = Body::new(p).unwrap();
+    let items = from_trial(&trial);
+    let outcomes = replay(
+        &items,
+        trial.manifest.manifest.ids,
+        &Options {
+            body: Some(p),
+            ..options(&prefix)
+        },
+    )
+    .unwrap();
+    let mut evaluated = 0;
+    for (it, o) in items.iter().zip(&outcomes) {
+        let Ok(state) = it.state.as_ref() else {
+            continue;
+        };
+        let Outcome::Result(r) = o else {
+            panic!("{o:?}")
+        };
+        assert!(
+            r.body_id >= footstrike_msgs::REGISTERED_BODY_IDS.start,
+            "{r:?}"
+        );
+        let local = impact_result(state, Some(&scaled), 0);
+        assert_eq!(r.status, local.status, "touchdown {}", it.id);
+        assert_eq!(r.effective_mass.to_bits(), local.effective_mass.to_bits());
+        assert_eq!(r.cmske_ratio.to_bits(), local.cmske_ratio.to_bits());
+        let table1 = impact_result(state, Some(&Body::table_1()), 0);
+        assert_ne!(r.effective_mass, table1.effective_mass);
+        evaluated += usize::from(r.is_ok());
+    }
+    assert!(evaluated > 10, "{evaluated} touchdowns evaluated");
+
+    // The binary: the same numbers in its JSON lines, with no flag.
+    let m = manifest.to_str().unwrap();
+    let (status, json, err) = replay_bin(&[m, "--prefix", &prefix, "--speed", "0", "--json"]);
+    assert!(status.success(), "{err}");
+    let lines: Vec<Value> = json
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), outcomes.len());
+    for (v, o) in lines.iter().zip(&outcomes) {
+        if let Outcome::Result(r) = o
+            && r.is_ok()
+        {
+            assert_eq!(v["effective_mass"].as_f64(), Some(r.effective_mass), "{v}");
+        }
+    }
+    // --daemon-body: the daemon's default body, Table 1.
+    let (status, json, err) = replay_bin(&[
+        m,
+        "--prefix",
+        &prefix,
+        "--speed",
+        "0",
+        "--json",
+        "--daemon-body",
+    ]);
+    assert!(status.success(), "{err}");
+    let (i, state) = items
+        .iter()
+        .enumerate()
+        .find_map(|(i, it)| it.state.as_ref().ok().map(|s| (i, s)))
+        .unwrap();
+    let line: Value = serde_json::from_str(json.lines().nth(i).unwrap()).unwrap();
+    let table1 = impact_result(state, Some(&Body::table_1()), 0);
+    assert_eq!(line["effective_mass"].as_f64(), Some(table1.effective_mass));
+    let stats = daemon.stop().unwrap();
+    assert_eq!(stats.clients.bodies_registered, 2, "{:?}", stats.clients);
+    assert_eq!(stats.clients.left, 3, "every replay said goodbye");
+}
+
 #[test]
 fn no_daemon_is_a_clear_error() {
     let mut o = options(&unique_prefix("absent"));
@@ -186,8 +271,17 @@ fn the_binary_replays_trials_and_recordings() {
         "{table}"
     );
 
-    // JSON lines: eval's fields plus time, foot, strike_pattern and the state.
-    let (status, json, err) = replay_bin(&[m, "--prefix", &prefix, "--speed", "0", "--json"]);
+    // JSON lines: eval's fields plus time, foot, strike_pattern and the state. With the
+    // daemon's body, as a recording (which names no subject) is replayed below.
+    let (status, json, err) = replay_bin(&[
+        m,
+        "--prefix",
+        &prefix,
+        "--speed",
+        "0",
+        "--json",
+        "--daemon-body",
+    ]);
     assert!(status.success(), "{err}");
     let lines: Vec<Value> = json
         .lines()
