@@ -19,6 +19,7 @@ mod reliability_bad_input;
 mod reliability_faults;
 mod reliability_flood;
 mod reliability_restart;
+mod reliability_restart_bodies;
 mod send_client;
 mod send_faults;
 mod wire_v2;
