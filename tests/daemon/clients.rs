@@ -7,6 +7,8 @@
 //! - another client's id and bodies cannot be used, changed or removed;
 //! - registered bodies: used for the registering client's touchdowns only, validated as
 //!   `--params` validates them, limited per client, removed, forgotten with the client;
+//! - a daemon at its maximum of clients refuses the next one with the maximum;
+//! - a client that does not read loses only its own results beyond its buffer (counted);
 //! - a client killed with SIGKILL: its result service goes with its dead node.
 //!
 //! Waits are bounded by generous watchdogs; nothing asserts on timing.
@@ -401,6 +403,98 @@ fn a_daemon_at_its_maximum_of_clients_refuses_the_next_with_the_maximum() {
         "{:?}",
         s.clients
     );
+}
+
+/// A client that never reads its results has at most its own buffer's worth waiting: the
+/// daemon drops the rest for that client at once, counts and logs them, and serves the
+/// others as before.
+#[test]
+fn a_client_that_does_not_read_loses_only_its_own_results_beyond_its_buffer() {
+    let prefix = unique_prefix("in-flight");
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let names = ServiceNames::new(&prefix);
+    let raw = node();
+    let id = 0x5eed_0001;
+    let own = footstrike_msgs::service::create_publish_subscribe::<ImpactResultV2>(
+        &raw,
+        &names.client_impact(id),
+        ServiceLimits::CLIENT_IMPACT,
+    )
+    .unwrap();
+    let _own_event = footstrike_msgs::service::create_event(
+        &raw,
+        &names.client_impact(id),
+        ServiceLimits::CLIENT_IMPACT,
+    )
+    .unwrap();
+    const BUFFER: usize = 4;
+    const SENT: u64 = 40;
+    let results = own
+        .subscriber_builder()
+        .buffer_size(BUFFER)
+        .create()
+        .unwrap();
+    let td = open_publish_subscribe::<TouchdownStateV2>(
+        &raw,
+        &names.touchdown_v2,
+        ServiceLimits::TOUCHDOWN,
+    )
+    .unwrap();
+    let td_event = open_event(&raw, &names.touchdown_v2, ServiceLimits::TOUCHDOWN).unwrap();
+    let publisher = td
+        .publisher_builder()
+        .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+        .create()
+        .unwrap();
+    let notifier = td_event.notifier_builder().create().unwrap();
+    // The daemon may not be subscribed yet: probe until the first answer is waiting.
+    let src = source(7);
+    let watchdog = Instant::now() + LONG;
+    let mut probe = footstrike_msgs::service::probe::probe_v2(src, u64::MAX - 1, 1);
+    probe.set_client(id);
+    let mut probes = 0u64;
+    while results.receive().unwrap().is_none() {
+        assert!(Instant::now() < watchdog, "no pong");
+        publisher.send_copy(probe).unwrap();
+        notifier.notify().unwrap();
+        probes += 1;
+        thread::sleep(Duration::from_millis(5));
+    }
+    for seq in 0..SENT {
+        let mut t = TouchdownStateV2::from(touchdown(src, seq));
+        t.set_client(id);
+        publisher.send_copy(t).unwrap();
+        notifier.notify().unwrap();
+    }
+    // Another client is served meanwhile; once it is answered, all of the above were.
+    let mut b = connect(&prefix, 2);
+    let t = touchdown(source(2), 0);
+    let r = evaluate(&mut b, t);
+    assert_numbers_equal_model(&r.to_v1(), &t, &Body::table_1());
+    // The first BUFFER results wait for the reader (any pongs beyond the first among them).
+    let mut waiting = Vec::new();
+    while let Some(sample) = results.receive().unwrap() {
+        waiting.push(*sample.payload());
+    }
+    assert_eq!(waiting.len(), BUFFER, "{waiting:?}");
+    let touchdowns: Vec<u64> = waiting
+        .iter()
+        .filter(|r| r.status_code() == Some(StatusCode::Ok))
+        .map(|r| r.sequence)
+        .collect();
+    assert_eq!(touchdowns, (0..touchdowns.len() as u64).collect::<Vec<_>>());
+    drop(b);
+    let s = daemon.stop().unwrap();
+    // Every answer (the probes' too) was either read or dropped and counted.
+    let read = 1 + waiting.len() as u64;
+    assert_eq!(
+        s.clients.results_dropped,
+        probes + SENT - read,
+        "{:?}",
+        s.clients
+    );
+    assert!(s.clients.results_dropped >= SENT - BUFFER as u64);
+    assert_eq!(s.publish_failures, 0);
 }
 
 /// The per-client result services under `prefix` and how many nodes each has.
