@@ -9,7 +9,8 @@
 //!   `--params` validates them, limited per client, removed, forgotten with the client;
 //! - a daemon at its maximum of clients refuses the next one with the maximum;
 //! - a client that does not read loses only its own results beyond its buffer (counted);
-//! - a client killed with SIGKILL: its result service goes with its dead node.
+//! - a client killed with SIGKILL: its result service goes with its dead node;
+//! - iceoryx2's segments and files are its owner's only (what holds between OS users).
 //!
 //! Waits are bounded by generous watchdogs; nothing asserts on timing.
 
@@ -568,4 +569,56 @@ fn a_killed_clients_result_service_goes_with_its_dead_node() {
     drop(stdin);
     let s = daemon.stop().unwrap();
     assert_eq!(s.clients.gone, 1, "{:?}", s.clients);
+}
+
+/// Between OS users: while a daemon and a client run, every iceoryx2 segment in `/dev/shm`
+/// and every file under iceoryx2's root directory is its owner's only (no access for
+/// others; no write for the group), but for iceoryx2's global node counter, which carries no
+/// footstrike data. Another user's process cannot open any of footstrike's services.
+#[test]
+fn iceoryx2_segments_and_files_are_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let prefix = unique_prefix("owner-files");
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let mut a = connect(&prefix, 1);
+    let id = a.register_parameters(&subject(70.0, 1.75)).unwrap();
+    let r = evaluate(&mut a, with_body(touchdown(source(1), 0), id));
+    assert!(r.is_ok(), "{r:?}");
+    let mut checked = 0;
+    let mut open_to_others = Vec::new();
+    let mut visit = |path: &std::path::Path| {
+        let Ok(meta) = std::fs::symlink_metadata(path) else {
+            return; // removed meanwhile by another test
+        };
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let mode = meta.permissions().mode() & 0o777;
+        let allowed = if meta.is_dir() { 0o750 } else { 0o600 };
+        if meta.is_dir() || (name.starts_with("iox2_") && !name.ends_with(".global_mgmt")) {
+            checked += 1;
+            if mode & !allowed != 0 {
+                open_to_others.push(format!("{mode:o} {}", path.display()));
+            }
+        }
+    };
+    for entry in std::fs::read_dir("/dev/shm").unwrap().flatten() {
+        visit(&entry.path());
+    }
+    let root = std::path::Path::new("/tmp/iceoryx2");
+    let mut dirs = vec![root.to_path_buf()];
+    while let Some(dir) = dirs.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            visit(&path);
+            if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                dirs.push(path);
+            }
+        }
+    }
+    assert!(checked >= 10, "only {checked} iceoryx2 files found");
+    assert!(open_to_others.is_empty(), "{open_to_others:?}");
+    drop(a);
+    daemon.stop().unwrap();
 }
