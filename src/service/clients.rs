@@ -26,7 +26,7 @@
 //! also holds the mirrored service's ports on the daemon's host: the check holds the same
 //! way, with the tunnel standing in for the remote node.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -127,13 +127,18 @@ pub struct Clients {
     /// This daemon's instance, stamped on every answer on a client's service.
     instance: u32,
     map: HashMap<u32, ClientEntry>,
-    /// `(client, node)` pairs that could not be bound since the last cleanup tick: not tried
-    /// again until then (opening a service costs milliseconds).
-    failed: HashSet<(u32, u128)>,
+    /// `(client, node)` pairs whose binding failed, and when: not tried again within
+    /// [`RETRY_BINDING`]; forgotten on the cleanup tick.
+    failed: HashMap<(u32, u128), Instant>,
     dropped: Arc<AtomicU64>,
     /// Counters.
     pub counters: ClientCounters,
 }
+
+/// A binding that failed is tried again after this long at the earliest (opening a service
+/// costs milliseconds): a service that appears a moment after the first message, as one
+/// mirrored by the zenoh tunnel does, is bound within this of its appearance.
+const RETRY_BINDING: Duration = Duration::from_millis(100);
 
 /// At most this many failed bindings are remembered between cleanup ticks.
 const MAX_FAILED: usize = 1024;
@@ -146,7 +151,7 @@ impl Clients {
             limits,
             instance,
             map: HashMap::new(),
-            failed: HashSet::new(),
+            failed: HashMap::new(),
             dropped: Arc::new(AtomicU64::new(0)),
             counters: ClientCounters::default(),
         }
@@ -191,12 +196,16 @@ impl Clients {
     }
 
     fn bind(&mut self, node: &Node<Ipc>, client: u32, sender: u128) -> Result<(), Unroutable> {
-        if self.failed.contains(&(client, sender)) {
+        if self
+            .failed
+            .get(&(client, sender))
+            .is_some_and(|t| t.elapsed() < RETRY_BINDING)
+        {
             return Err(Unroutable::NotTheOwner);
         }
         let result = self.open(node, client, sender);
         if result.is_err() && self.failed.len() < MAX_FAILED {
-            self.failed.insert((client, sender));
+            self.failed.insert((client, sender), Instant::now());
         }
         let entry = result?;
         let name = self.names.client_impact(client);
