@@ -10,6 +10,10 @@
 # ("An arrival was dropped, the inbox is full"). Exit status 0 when every window up to
 # SAFE_WINDOW (default 32) delivered every result unchanged; larger windows are reported only.
 #
+# With REPLAY (the footstrike-replay binary) it also replays a Fukuchi trial from host B,
+# which registers the subject's body across the tunnel, and compares it with the same replay
+# on host A.
+#
 # Needs python3 and bc, FOOTSTRIKE (default target/release/footstrike) and TUNNEL, the tunnel
 # binary, e.g.
 #   cargo install iceoryx2-integrations-zenoh-link-tunnel-cli --version 0.10.0 --locked \
@@ -69,15 +73,20 @@ PY
     >"$W/hostA/serve.log" 2>&1 &
 PIDS+=($!)
 for h in A B; do
-    (cd "$W/host$h" && exec "$TUNNEL" -z zenoh.json5 --reactive --poll 10 --allow 'xh/*' \
-        --listener xh/touchdown --listener xh/impact) >"$W/host$h/tunnel.log" 2>&1 &
+    # The fixed services and the remote clients' own result services; not the result
+    # services of clients on host A (xh/v2/impact/<id>), which admit two nodes only.
+    (cd "$W/host$h" && exec "$TUNNEL" -z zenoh.json5 --reactive --poll 10 \
+        --allow xh/touchdown --allow xh/impact --allow xh/v2/touchdown --allow xh/v2/impact \
+        --allow xh/v2/control --allow 'xh/v2/remote/*' \
+        --listener xh/touchdown --listener xh/impact --listener xh/v2/touchdown \
+        --listener xh/v2/impact --listener xh/v2/control) >"$W/host$h/tunnel.log" 2>&1 &
     PIDS+=($!)
 done
 
 # The services appear on host B only once both tunnels have discovered each other.
 ready=0
 for _ in $(seq 1 60); do
-    if (cd "$W/hostB" && head -n 1 "$W/in.jsonl" | "$FOOTSTRIKE" send --prefix xh --timeout 1) \
+    if (cd "$W/hostB" && head -n 1 "$W/in.jsonl" | "$FOOTSTRIKE" send --prefix xh --remote --timeout 1) \
         >/dev/null 2>&1; then ready=1; break; fi
     sleep 0.5
 done
@@ -89,7 +98,7 @@ printf '%-8s %-10s %-10s %-10s %-8s %s\n' window answered identical dropped seco
 for win in $WINDOWS; do
     before=$(drops)
     t0=$(date +%s.%N)
-    (cd "$W/hostB" && "$FOOTSTRIKE" send --prefix xh --max-in-flight "$win" --timeout 3 \
+    (cd "$W/hostB" && "$FOOTSTRIKE" send --prefix xh --remote --max-in-flight "$win" --timeout 3 \
         <"$W/in.jsonl") >"$W/out-$win.jsonl" 2>"$W/send-$win.err" || true
     t1=$(date +%s.%N)
     answered=$(grep -c '"status"' "$W/out-$win.jsonl" || true)
@@ -103,4 +112,23 @@ for win in $WINDOWS; do
         "$(echo "$t1 - $t0" | bc)" "$verdict"
     sleep 1 # let late frames of a lossy run drain before the next window
 done
+# A remote replay registers its subject's body across the tunnel (control requests out, the
+# answer back on the client's own result service): its JSON lines must equal those of the
+# same replay on host A itself, and differ from a replay with the daemon's default body.
+if [ -n "${REPLAY:-}" ]; then
+    REPLAY=$(realpath "$REPLAY")
+    TRIAL="$REPO/data/gait/fukuchi2017-running/RBDS001runT25.toml"
+    (cd "$W/hostA" && "$REPLAY" "$TRIAL" --prefix xh --speed 0 --json) >"$W/replay-A.jsonl"
+    (cd "$W/hostB" && "$REPLAY" "$TRIAL" --prefix xh --remote --speed 0 --json) >"$W/replay-B.jsonl" \
+        || true
+    (cd "$W/hostB" && "$REPLAY" "$TRIAL" --prefix xh --remote --speed 0 --json --daemon-body) \
+        >"$W/replay-B-default.jsonl" || true
+    if cmp -s "$W/replay-A.jsonl" "$W/replay-B.jsonl" \
+        && ! cmp -s "$W/replay-B.jsonl" "$W/replay-B-default.jsonl"; then
+        echo "remote replay with its registered body: $(wc -l <"$W/replay-B.jsonl") touchdowns, identical to host A's, ok"
+    else
+        echo "remote replay with its registered body: FAIL (see $W/replay-*.jsonl)"
+        status=1
+    fi
+fi
 exit $status

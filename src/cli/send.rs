@@ -59,6 +59,10 @@ pub struct Args {
     /// Most touchdowns awaiting their results at once (1 to 512).
     #[arg(long, value_name = "N", default_value_t = ClientBuilder::DEFAULT_MAX_IN_FLIGHT)]
     pub max_in_flight: usize,
+    /// This host is not the daemon's: its results come across the zenoh tunnel, on
+    /// `<prefix>/v2/remote/<client>` (see deploy/README.md).
+    #[arg(long)]
+    pub remote: bool,
 }
 
 /// Runs `footstrike send`.
@@ -90,6 +94,7 @@ pub fn run(args: Args) -> CliResult {
         .ready_timeout(timeout)
         .stall_timeout(timeout)
         .max_in_flight(args.max_in_flight)
+        .remote(args.remote)
         .connect()?;
     let rejected = send_lines(
         &mut client,

@@ -14,8 +14,10 @@
 //! - a message naming the id from another node is refused with `ForeignClient`, answered on
 //!   the sender's own service if it has one, else only counted and logged (it has nowhere to
 //!   go), and changes nothing: no process can register, remove or use another's bodies;
-//! - results to a client whose buffer is full are dropped for that client at once (counted),
-//!   so a client that does not read cannot hold up the others.
+//! - a result to a client whose buffer is full waits for it at most the slow-subscriber
+//!   timeout, then it and further results are dropped for that client at once (counted) until
+//!   the next cleanup tick, as on the shared services: a client that does not read costs the
+//!   others at most one timeout per cleanup interval.
 //!
 //! Beyond `max_clients` a client is answered `TooManyClients` on its service (kept for one
 //! cleanup interval so the answer can be read, then dropped). A client is forgotten, with its
@@ -28,7 +30,6 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 #[cfg(doc)]
@@ -39,15 +40,15 @@ use footstrike_msgs::service::{
 use footstrike_msgs::{ControlKind, ControlRequest, ImpactResultV2, SCHEMA_VERSION_V2};
 use footstrike_msgs::{ServiceNames, SourceId, StatusCode};
 use iceoryx2::node::Node;
+use iceoryx2::port::BackpressureInfo;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::{BackpressureStrategy, CallbackProgression, PortFactory};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::bodies::{Refusal, RegisteredBodies};
 use super::config::ClientLimits;
-use super::ports::Ipc;
+use super::ports::{Ipc, SlowSubscribers};
 
 /// One bound client.
 pub struct ClientEntry {
@@ -130,7 +131,9 @@ pub struct Clients {
     /// `(client, node)` pairs whose binding failed, and when: not tried again within
     /// [`RETRY_BINDING`]; forgotten on the cleanup tick.
     failed: HashMap<(u32, u128), Instant>,
-    dropped: Arc<AtomicU64>,
+    /// The slow-subscriber policy of the clients' own services (as for the shared ones, with
+    /// a counter of its own).
+    slow: Arc<SlowSubscribers>,
     /// Counters.
     pub counters: ClientCounters,
 }
@@ -145,14 +148,19 @@ const MAX_FAILED: usize = 1024;
 
 impl Clients {
     /// An empty table for the services under `names`, answering as daemon `instance`.
-    pub fn new(names: ServiceNames, limits: ClientLimits, instance: u32) -> Self {
+    pub fn new(
+        names: ServiceNames,
+        limits: ClientLimits,
+        instance: u32,
+        slow_subscriber_timeout: Duration,
+    ) -> Self {
         Clients {
             names,
             limits,
             instance,
             map: HashMap::new(),
             failed: HashMap::new(),
-            dropped: Arc::new(AtomicU64::new(0)),
+            slow: SlowSubscribers::new(slow_subscriber_timeout),
             counters: ClientCounters::default(),
         }
     }
@@ -253,14 +261,11 @@ impl Clients {
         }
         let event =
             open_existing_event(node, &name, ServiceLimits::CLIENT_IMPACT).map_err(no_service)?;
-        let dropped = self.dropped.clone();
+        let slow = self.slow.clone();
         let publisher = service
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .set_backpressure_handler(move |_: &BackpressureInfo| {
-                dropped.fetch_add(1, Ordering::Relaxed);
-                BackpressureAction::DiscardData
-            })
+            .set_backpressure_handler(move |info: &BackpressureInfo| slow.on_full_buffer(info))
             .create()
             .map_err(|e| Unroutable::NoService(format!("cannot publish on \"{name}\": {e:?}")))?;
         let notifier = event
@@ -463,7 +468,8 @@ impl Clients {
                 );
             }
         }
-        self.counters.results_dropped = self.dropped.load(Ordering::Relaxed);
+        self.slow.clear_stalled();
+        self.counters.results_dropped = self.slow.dropped();
     }
 
     /// The body table of every served client, by id (for tests and logs).

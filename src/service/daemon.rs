@@ -117,7 +117,12 @@ impl Daemon {
             config.slow_subscriber_timeout,
         )?;
         let stop = StopHandle::new(names.touchdown.clone(), config.touchdown_limits);
-        let clients = Clients::new(names, config.client_limits, new_instance());
+        let clients = Clients::new(
+            names,
+            config.client_limits,
+            new_instance(),
+            config.slow_subscriber_timeout,
+        );
         Ok(Daemon {
             config,
             stats,

@@ -407,8 +407,8 @@ fn a_daemon_at_its_maximum_of_clients_refuses_the_next_with_the_maximum() {
 }
 
 /// A client that never reads its results has at most its own buffer's worth waiting: the
-/// daemon drops the rest for that client at once, counts and logs them, and serves the
-/// others as before.
+/// daemon drops the rest for that client (after one slow-subscriber timeout), counts and
+/// logs them, and serves the others as before.
 #[test]
 fn a_client_that_does_not_read_loses_only_its_own_results_beyond_its_buffer() {
     let prefix = unique_prefix("in-flight");
@@ -621,4 +621,43 @@ fn iceoryx2_segments_and_files_are_owner_only() {
     assert!(open_to_others.is_empty(), "{open_to_others:?}");
     drop(a);
     daemon.stop().unwrap();
+}
+
+/// A client marked remote (behind the zenoh tunnel) has its result service in the
+/// `<prefix>/v2/remote/` subtree, which the tunnel bridges, and is served as a local one.
+#[test]
+fn a_remote_clients_result_service_is_in_the_remote_subtree() {
+    let prefix = unique_prefix("remote-subtree");
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let mut remote = Client::builder(&prefix)
+        .source(source(1))
+        .ready_timeout(LONG)
+        .remote(true)
+        .connect()
+        .expect("the remote client connects");
+    let mut local = connect(&prefix, 2);
+    let id = remote.client_id();
+    assert_ne!(id & footstrike_msgs::service::REMOTE_CLIENT_BIT, 0);
+    assert_eq!(
+        local.client_id() & footstrike_msgs::service::REMOTE_CLIENT_BIT,
+        0
+    );
+    let names = ServiceNames::new(&prefix);
+    assert_eq!(
+        names.client_impact(id),
+        format!("{prefix}/v2/remote/{id:08x}")
+    );
+    let p = subject(77.0, 1.80);
+    let body_id = remote.register_parameters(&p).unwrap();
+    let t = with_body(touchdown(source(1), 0), body_id);
+    let r = evaluate(&mut remote, t);
+    assert_numbers_equal_model(&r.to_v1(), &t, &Body::new(p).unwrap());
+    let t = touchdown(source(2), 0);
+    let r = evaluate(&mut local, t);
+    assert_numbers_equal_model(&r.to_v1(), &t, &Body::table_1());
+    // Only the local client's service is under <prefix>/v2/impact/.
+    assert_eq!(client_services(&prefix).len(), 1);
+    drop((remote, local));
+    let s = daemon.stop().unwrap();
+    assert_eq!(s.clients.joined, 2);
 }

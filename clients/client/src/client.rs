@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 
 use footstrike_model::{Body, BodyParameters};
 use footstrike_msgs::service::{
-    OpenErrorKind, Recheck, ServiceLimits, create_event, create_publish_subscribe, open_event,
-    open_publish_subscribe,
+    OpenErrorKind, REMOTE_CLIENT_BIT, Recheck, ServiceLimits, create_event,
+    create_publish_subscribe, open_event, open_publish_subscribe,
 };
 use footstrike_msgs::{
     ControlRequest, ImpactResultV2, PING_BODY_ID, REGISTERED_BODY_IDS, ResultMessage, ServiceNames,
@@ -105,6 +105,7 @@ pub struct ClientBuilder<W: Wire = V2> {
     ready_timeout: Duration,
     max_in_flight: usize,
     stall_timeout: Duration,
+    remote: bool,
     wire: PhantomData<W>,
 }
 
@@ -128,6 +129,7 @@ impl ClientBuilder {
             ready_timeout: Self::DEFAULT_READY_TIMEOUT,
             max_in_flight: Self::DEFAULT_MAX_IN_FLIGHT,
             stall_timeout: Self::DEFAULT_STALL_TIMEOUT,
+            remote: false,
             wire: PhantomData,
         }
     }
@@ -143,6 +145,7 @@ impl<W: Wire> ClientBuilder<W> {
             ready_timeout: self.ready_timeout,
             max_in_flight: self.max_in_flight,
             stall_timeout: self.stall_timeout,
+            remote: self.remote,
             wire: PhantomData,
         }
     }
@@ -178,6 +181,15 @@ impl<W: Wire> ClientBuilder<W> {
     /// subscribes any more, else with [`ClientError::Stalled`]. Default 5 s; at least 1 ms.
     pub fn stall_timeout(mut self, timeout: Duration) -> Self {
         self.stall_timeout = timeout.max(Duration::from_millis(1));
+        self
+    }
+
+    /// Whether this client runs on another host than the daemon, behind the zenoh tunnel
+    /// (version 2; default no). Its own result service is then `<prefix>/v2/remote/<id>`
+    /// instead of `<prefix>/v2/impact/<id>`, so that the tunnels bridge it and leave the
+    /// services of the daemon's local clients alone (each admits two nodes only).
+    pub fn remote(mut self, remote: bool) -> Self {
+        self.remote = remote;
         self
     }
 
@@ -223,7 +235,7 @@ impl<W: Wire> ClientBuilder<W> {
         )?;
         let touchdown_event = open_event(&node, touchdown_name, ServiceLimits::TOUCHDOWN)?;
         let (client_id, impact, impact_event) = if W::PER_CLIENT {
-            own_result_service::<W::Result>(&node, &names)?
+            own_result_service::<W::Result>(&node, &names, self.remote)?
         } else {
             (
                 0,
@@ -336,6 +348,7 @@ impl<W: Wire> ClientBuilder<W> {
 fn own_result_service<R: ResultMessage>(
     node: &Node<ipc::Service>,
     names: &ServiceNames,
+    remote: bool,
 ) -> Result<
     (
         u32,
@@ -347,7 +360,8 @@ fn own_result_service<R: ResultMessage>(
     let limits = ServiceLimits::CLIENT_IMPACT;
     let mut last = None;
     for _ in 0..CLIENT_ID_ATTEMPTS {
-        let id = (random_u64() as u32).max(1);
+        let id = (random_u64() as u32 & !REMOTE_CLIENT_BIT).max(1)
+            | if remote { REMOTE_CLIENT_BIT } else { 0 };
         let name = names.client_impact(id);
         let service = match create_publish_subscribe::<R>(node, &name, limits) {
             Ok(s) => s,

@@ -111,6 +111,10 @@ struct ReplayArgs {
     /// `body_id` uses that set without this flag too.
     #[arg(long)]
     daemon_body: bool,
+    /// This host is not the daemon's: results come across the zenoh tunnel (see
+    /// deploy/README.md).
+    #[arg(long)]
+    remote: bool,
     /// The model's variant, over the manifest's `[model]`.
     #[command(flatten)]
     model: ModelFlags,
@@ -212,6 +216,7 @@ fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
     let opts = Options {
         model,
         body,
+        remote: a.remote,
         prefix: a.prefix,
         speed: a.speed,
         ready_timeout: seconds("ready-timeout", a.ready_timeout)?,

@@ -47,6 +47,10 @@ pub struct Options {
     /// scaled body); `None`: each touchdown names its own `body_id`, a set of the daemon's
     /// configuration (0: its default).
     pub body: Option<BodyParameters>,
+    /// The daemon runs on another host, behind the zenoh tunnel (`ClientBuilder::remote`);
+    /// at most [`REMOTE_MAX_IN_FLIGHT`] touchdowns are then in flight (the tunnel drops
+    /// frames beyond its inbox, and backpressure does not cross hosts).
+    pub remote: bool,
 }
 
 /// Why a replay could not run.
@@ -81,6 +85,9 @@ impl std::error::Error for ReplayError {
         }
     }
 }
+
+/// Touchdowns in flight at most across the zenoh tunnel (deploy/README.md, section 4).
+pub const REMOTE_MAX_IN_FLIGHT: usize = 32;
 
 /// What became of one item.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,6 +142,12 @@ impl<'a> Session<'a> {
         let mut client = Client::builder(&opts.prefix)
             .source(SourceId::new(pipeline, ids.subject, Foot::Unknown))
             .ready_timeout(opts.ready_timeout)
+            .remote(opts.remote)
+            .max_in_flight(if opts.remote {
+                REMOTE_MAX_IN_FLIGHT
+            } else {
+                footstrike_client::ClientBuilder::DEFAULT_MAX_IN_FLIGHT
+            })
             .connect()?;
         let body_id = match &opts.body {
             Some(p) => Some(client.register_parameters(p).map_err(ReplayError::Body)?),

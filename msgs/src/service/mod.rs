@@ -14,6 +14,7 @@
 //! | `<prefix>/v2/impact` | event | "a result was published" |
 //! | `<prefix>/v2/impact/<client>` | publish-subscribe | [`ImpactResultV2`](crate::ImpactResultV2): one client's results and control answers |
 //! | `<prefix>/v2/impact/<client>` | event | "a result was published" |
+//! | `<prefix>/v2/remote/<client>` | publish-subscribe + event | as `<prefix>/v2/impact/<client>`, for a client on another host ([`REMOTE_CLIENT_BIT`]) |
 //! | `<prefix>/v2/control` | publish-subscribe | [`ControlRequest`](crate::ControlRequest) |
 //! | `<prefix>/v2/control` | event | "a request was published" |
 //!
@@ -42,7 +43,7 @@ pub mod probe;
 pub mod recheck;
 
 pub use limits::ServiceLimits;
-pub use names::{DEFAULT_PREFIX, ServiceNames};
+pub use names::{DEFAULT_PREFIX, REMOTE_CLIENT_BIT, ServiceNames};
 pub use open::{
     OpenError, OpenErrorKind, create_event, create_publish_subscribe, open_event,
     open_existing_event, open_existing_publish_subscribe, open_publish_subscribe, service_name,

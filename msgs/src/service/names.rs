@@ -3,6 +3,10 @@
 /// Default service prefix.
 pub const DEFAULT_PREFIX: &str = "footstrike";
 
+/// The bit of a client id that marks a client on another host: its result service is
+/// `<prefix>/v2/remote/<client>` ([`ServiceNames::client_impact`]).
+pub const REMOTE_CLIENT_BIT: u32 = 1 << 31;
+
 /// The service names of one daemon: each wire version on services of its own, since iceoryx2
 /// checks the payload type when a port opens a service.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -32,10 +36,24 @@ impl ServiceNames {
         }
     }
 
-    /// The result service of the version-2 client `client`: `<prefix>/v2/impact/<client>`,
-    /// the id as 8 hexadecimal digits.
+    /// The result service of the version-2 client `client`, the id as 8 hexadecimal digits:
+    /// `<prefix>/v2/impact/<client>` for a client on the daemon's host,
+    /// `<prefix>/v2/remote/<client>` for one whose id has [`REMOTE_CLIENT_BIT`] set (a client
+    /// on another host, behind the zenoh tunnel). Two subtrees so that a tunnel can bridge
+    /// the remote clients' services and leave the local ones alone: each admits two nodes.
     pub fn client_impact(&self, client: u32) -> String {
-        format!("{}/{client:08x}", self.impact_v2)
+        if client & REMOTE_CLIENT_BIT != 0 {
+            format!("{}/v2/remote/{client:08x}", self.prefix())
+        } else {
+            format!("{}/{client:08x}", self.impact_v2)
+        }
+    }
+
+    /// The prefix these names are under.
+    pub fn prefix(&self) -> &str {
+        self.control
+            .strip_suffix("/v2/control")
+            .unwrap_or(&self.control)
     }
 
     /// Every fixed name and the longest per-client one, the longest first:
@@ -71,6 +89,13 @@ mod tests {
         assert_eq!(n.impact_v2, "lab3/v2/impact");
         assert_eq!(n.control, "lab3/v2/control");
         assert_eq!(n.client_impact(0xab), "lab3/v2/impact/000000ab");
+        assert_eq!(n.client_impact(0x8000_00ab), "lab3/v2/remote/800000ab");
+        assert_eq!(n.prefix(), "lab3");
+        assert_eq!(
+            n.client_impact(u32::MAX).len(),
+            n.client_impact(1).len(),
+            "both subtrees' names are equally long"
+        );
         assert_eq!(ServiceNames::default().impact, "footstrike/impact");
         let longest = n.all().iter().map(|s| s.len()).max();
         assert_eq!(longest, Some(n.all()[0].len()));

@@ -32,6 +32,7 @@ fn options(prefix: &str) -> Options {
         progress: false,
         model: footstrike_msgs::ModelOptions::PAPER,
         body: None,
+        remote: false,
     }
 }
 
