@@ -37,9 +37,11 @@
 //! - [`ClientError`]: typed errors; the library never panics on the daemon's behaviour.
 //!
 //! Wire types and the service definitions come from [`footstrike_msgs`]; the services are
-//! `<prefix>/v2/touchdown` and `<prefix>/v2/impact` (version 1: `<prefix>/touchdown` and
-//! `<prefix>/impact`), opened through [`footstrike_msgs::service`], exactly as the daemon
-//! opens them.
+//! `<prefix>/v2/touchdown`, `<prefix>/v2/control` and the client's own
+//! `<prefix>/v2/impact/<id>` (created by the client; `<prefix>/v2/remote/<id>` behind the
+//! zenoh tunnel), version 1: `<prefix>/touchdown` and `<prefix>/impact`, opened through
+//! [`footstrike_msgs::service`] with the daemon's settings. A version-2 client registers
+//! body-parameter sets with [`Client::register_body`].
 
 mod client;
 mod error;
