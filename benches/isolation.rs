@@ -16,7 +16,8 @@
 //! - **flooder**: submits as fast as the daemon takes them, up to the client's in-flight
 //!   limit (512); at the limit it waits for a result, else it reads them without waiting.
 //!
-//! Phases: paced alone, then paced beside the flooder. Printed: the latency quantiles of
+//! Phases: paced alone, then paced beside the flooder, then eight paced pipelines at once
+//! (each its own client and thread, no flooder). Printed: the latency quantiles of
 //! each phase, their ratio, the flooder's rate, and whether the paced pipeline got every one
 //! of its results and none of the flooder's. On the 2-core VM the three processes' threads
 //! share two cores: the ratio, not the absolute figures, is the result.
@@ -190,11 +191,39 @@ fn main() -> BenchResult<()> {
     stop.store(true, Ordering::Relaxed);
     let (flooder_foreign, flooder_stats) = flooder.join().expect("the flooder ran")?;
     drop(client);
+
+    // Eight paced pipelines at once, no flooder: each on its own thread and client.
+    let eight: Vec<_> = (0..8u32)
+        .map(|i| {
+            let prefix = prefix.clone();
+            thread::spawn(move || -> Result<Phase, String> {
+                let mut c = Client::builder(&prefix)
+                    .source(source(10 + i))
+                    .ready_timeout(TIMEOUT)
+                    .connect()
+                    .map_err(|e| e.to_string())?;
+                paced(&mut c, 0, 100).map_err(|e| e.to_string())?;
+                paced(&mut c, 100, n).map_err(|e| e.to_string())
+            })
+        })
+        .collect();
+    let mut eight_latencies = Vec::new();
+    let (mut eight_results, mut eight_others) = (0, 0);
+    for t in eight {
+        let p = t
+            .join()
+            .expect("a paced client ran")
+            .map_err(|e| e.to_string())?;
+        eight_latencies.extend(p.latencies);
+        eight_results += p.stats.results - 100;
+        eight_others += p.others + p.stats.foreign;
+    }
     daemon.stop()?;
 
     let a = summary(&alone.latencies);
     let b = summary(&beside.latencies);
     let (da, db) = (summary(&alone.to_daemon), summary(&beside.to_daemon));
+    let e = summary(&eight_latencies);
     println!("isolation: {n} paced touchdowns per phase, one every {PACE:?}");
     println!(
         "{:<24} {:>9} {:>9} {:>9} {:>9}",
@@ -205,6 +234,7 @@ fn main() -> BenchResult<()> {
         ("beside the flooder", b),
         ("  to the daemon, alone", da),
         ("  to the daemon, beside", db),
+        ("8 paced at once", e),
     ] {
         println!(
             "{name:<24} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
@@ -222,6 +252,10 @@ fn main() -> BenchResult<()> {
     println!(
         "flooder: {:.0} touchdowns/s while paced, {} results in all, {} of another source",
         flood_rate, flooder_stats.results, flooder_foreign
+    );
+    println!(
+        "8 paced at once: {eight_results} of {} results, {eight_others} other replies",
+        8 * n
     );
     let got = beside.stats.results - alone.stats.results;
     println!(
