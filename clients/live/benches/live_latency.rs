@@ -221,6 +221,8 @@ fn options(prefix: &str) -> Options {
         result_timeout: Duration::from_secs(5),
         progress: false,
         model: ModelOptions::PAPER,
+        body: None,
+        remote: false,
     }
 }
 

@@ -58,6 +58,15 @@ struct Cli {
     /// Seconds of capture before a touchdown that its state is built over.
     #[arg(long, default_value_t = 10.0)]
     history: f64,
+    /// Evaluate with the daemon's configured body (the manifest's `ids.body_id`, else its
+    /// default) rather than register the subject's scaled body. A manifest that names a
+    /// `body_id` uses that set without this flag too.
+    #[arg(long)]
+    daemon_body: bool,
+    /// This host is not the daemon's: results come across the zenoh tunnel (see
+    /// deploy/README.md).
+    #[arg(long)]
+    remote: bool,
     /// Seconds to wait for the daemon's readiness answer.
     #[arg(long, default_value_t = 5.0)]
     ready_timeout: f64,
@@ -112,7 +121,10 @@ fn main() -> ExitCode {
                 result_timeout: seconds("result-timeout", cli.result_timeout)?,
                 progress: false,
                 model: ModelOptions::PAPER,
+                body: None,
+                remote: cli.remote,
             },
+            daemon_body: cli.daemon_body,
         })
     })();
     let opts = match opts {

@@ -18,10 +18,12 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
 
 use footstrike_client::ClientError;
-use footstrike_replay::manifest::{DetectionMethod, LoadedManifest, ManifestError};
+use footstrike_model::ParameterError;
+use footstrike_replay::manifest::{DetectionMethod, LoadedManifest, Manifest, ManifestError};
 use footstrike_replay::plan::Item;
-use footstrike_replay::replay::{Options, Outcome, Publisher, pipeline_of};
+use footstrike_replay::replay::{Options, Outcome, Publisher, ReplayError, pipeline_of};
 use footstrike_replay::report::{TABLE_HEADER, json_line, summary, table_row};
+use footstrike_replay::scaling::scaled_body;
 use footstrike_replay::trial::Calibration;
 
 use crate::capture::CaptureError;
@@ -54,8 +56,13 @@ pub struct LiveOptions {
     /// Touchdowns from the markers (the kinematic fallback) even where the manifest has
     /// plates; the plates are not asked for.
     pub kinematic: bool,
-    /// The daemon: prefix, readiness and result timeouts, model options.
+    /// The daemon: prefix, readiness and result timeouts, model options, remote or not. Its
+    /// `body`, if `None`, becomes the subject's scaled body unless `daemon_body` is set or the
+    /// manifest names a `body_id`.
     pub daemon: Options,
+    /// Evaluate with the daemon's configured body (the manifest's `body_id`, else the
+    /// daemon's default) rather than register the subject's scaled body.
+    pub daemon_body: bool,
 }
 
 /// Why a live run failed.
@@ -67,6 +74,12 @@ pub enum LiveError {
     /// The daemon.
     #[error("the daemon: {0}")]
     Daemon(#[from] ClientError),
+    /// Connecting to the daemon, or registering the subject's body with it.
+    #[error("the daemon: {0}")]
+    Connect(#[from] ReplayError),
+    /// The subject's mass or height give no body.
+    #[error("the subject's body: {0}")]
+    Body(#[from] ParameterError),
     /// QTM, in a way that reconnecting does not mend.
     #[error("QTM at {addr}: {source}")]
     Qtm {
@@ -94,6 +107,17 @@ pub enum LiveError {
     /// The LSL stream.
     #[error("LSL: {0}")]
     Lsl(#[from] LslError),
+}
+
+/// The daemon options of a run of manifest `m`: its model section under the options', and the
+/// subject's scaled body to register (as the replay does) unless the daemon's is asked for.
+fn daemon_options(opts: &LiveOptions, m: &Manifest) -> Result<Options, LiveError> {
+    let mut daemon = opts.daemon.clone();
+    daemon.model = m.model.over(daemon.model);
+    if daemon.body.is_none() && !opts.daemon_body && m.ids.body_id == 0 {
+        daemon.body = Some(scaled_body(m.subject.mass_kg, m.subject.height_m)?);
+    }
+    Ok(daemon)
 }
 
 /// What a run did.
@@ -277,8 +301,7 @@ fn run_lsl_inner(
         eprintln!("footstrike-live: {p}");
     }
     let m = &manifest.manifest;
-    let mut daemon = opts.daemon.clone();
-    daemon.model = m.model.over(daemon.model);
+    let daemon = daemon_options(opts, m)?;
     let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
     let mut inlet = Inlet::open(stream, opts.connect_timeout.as_secs_f64())?;
     let params = Parameters {
@@ -381,8 +404,7 @@ fn run_inner(
         DetectionMethod::Force => vec![Component::ThreeD, Component::Force],
         DetectionMethod::Kinematic => vec![Component::ThreeD],
     };
-    let mut daemon = opts.daemon.clone();
-    daemon.model = m.model.over(daemon.model);
+    let daemon = daemon_options(opts, m)?;
     let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
     let mut o = Output {
         out,

@@ -15,6 +15,7 @@ use footstrike_msgs::Foot;
 use footstrike_replay::manifest::DetectionMethod;
 use footstrike_replay::plan::{Item, from_trial};
 use footstrike_replay::replay::Outcome;
+use footstrike_replay::scaling::scaled_body;
 use footstrike_replay::trial::{Calibration, Trial};
 use std::ops::Range;
 
@@ -62,7 +63,14 @@ pub(crate) fn compare(
         "the same touchdowns, in the same order"
     );
     assert_eq!(windows.len(), live.len());
-    let body = Body::table_1();
+    // The live client registers the subject's scaled body with the daemon, as the replay does.
+    let subject = &trial.manifest.manifest.subject;
+    let body = Body::new(scaled_body(subject.mass_kg, subject.height_m).unwrap()).unwrap();
+    assert_ne!(
+        body.params(),
+        Body::table_1().params(),
+        "a body of the subject's own"
+    );
     let mut worst_y = 0.0f64;
     for (((l, o), r), w) in live.iter().zip(outcomes).zip(reference).zip(windows) {
         assert_eq!(l.id, r.id);

@@ -126,7 +126,10 @@ pub fn options(addr: &str, prefix: &str) -> LiveOptions {
             result_timeout: Duration::from_secs(30),
             progress: false,
             model: ModelOptions::PAPER,
+            body: None,
+            remote: false,
         },
+        daemon_body: false,
     }
 }
 
