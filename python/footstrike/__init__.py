@@ -37,6 +37,7 @@ from ._errors import (
     FootstrikeError,
     IncompatibleServiceError,
     InFlightLimitError,
+    BodyRefusedError,
     InvalidPrefixError,
     ResultLostError,
     ResultTimeoutError,
@@ -397,10 +398,10 @@ def read_trial(manifest_path: str | os.PathLike[str], body: Body | None = None) 
     evaluated locally: no daemon.
 
     Touchdowns are detected and turned into states exactly as ``footstrike-replay`` does, and
-    each is evaluated with ``body`` (default Table 1, the body of a daemon without
-    configuration; for the subject's own proportions pass ``Body.scaled_to(mass, height)``).
-    Each dict is the replay's JSON line for that touchdown (``footstrike-replay TRIAL --json``
-    against such a daemon gives the same lines): ``id``, ``time`` (s), ``foot``, ``status``,
+    each is evaluated with ``body`` (default: the subject's body, Table 1 scaled to the
+    manifest's mass and height, which ``footstrike-replay`` registers with the daemon; pass
+    ``Body.table_1()`` for the paper's). Each dict is the replay's JSON line for that
+    touchdown (``footstrike-replay TRIAL --json`` gives the same lines): ``id``, ``time`` (s), ``foot``, ``status``,
     ``error`` (when rejected), the result fields of ``footstrike eval``, ``strike_pattern``
     (``RFS``/``MFS``/``FFS``) and ``state`` (``strike_index``, ``strike_source``, ``q``,
     ``qdot``, ``body_id``, ``source``, ``sequence``). A touchdown without a state (markers
@@ -436,4 +437,5 @@ __all__ = [
     "DisconnectedError",
     "ResultLostError",
     "InFlightLimitError",
+    "BodyRefusedError",
 ]

@@ -91,6 +91,17 @@ class InFlightLimitError(ClientError):
     submitting more."""
 
 
+class BodyRefusedError(ClientError):
+    """The daemon refused to register or remove a body. ``status`` is its reason:
+    ``"InvalidBody"`` (a parameter is not physical: ``index`` in Table 1's order, ``value``),
+    ``"TooManyBodies"`` (``value`` the daemon's maximum per client), ``"InvalidBodyId"`` (not
+    a body of this client), ``"TooManyClients"`` or ``"InvalidRequest"``."""
+
+    status: str | None = None
+    index: int | None = None
+    value: float | None = None
+
+
 __all__ = [
     "FootstrikeError",
     "BodyParameterError",
@@ -105,4 +116,5 @@ __all__ = [
     "DisconnectedError",
     "ResultLostError",
     "InFlightLimitError",
+    "BodyRefusedError",
 ]

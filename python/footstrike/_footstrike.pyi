@@ -159,6 +159,14 @@ class _Client:
         ``late``, ``duplicates``, ``unknown``, ``foreign``, ``probes``."""
     def close(self) -> None:
         """Closes the connection; later calls raise ``ClientError``."""
+    def register_body(self, body: Body) -> int:
+        """Registers ``body`` with the daemon for this client's touchdowns and returns its id
+        (for ``body_id``); kept until ``remove_body``, ``close`` or the client's end, and
+        registered again by the client itself after a daemon restart. The daemon's refusal
+        (``TooManyBodies``, ``InvalidBody``, ...) raises ``BodyRefusedError``."""
+    def remove_body(self, body_id: int) -> None:
+        """Removes the body ``body_id`` this client registered (``BodyRefusedError`` with
+        ``status == "InvalidBodyId"`` for an id it does not hold)."""
     def recv(self, timeout: float = 5.0) -> dict[str, Any]:
         """The next reply, waiting up to ``timeout`` seconds (``ResultTimeoutError``)."""
     def try_recv(self) -> dict[str, Any] | None:

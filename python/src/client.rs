@@ -4,7 +4,7 @@
 use std::collections::{HashMap, VecDeque};
 use std::time::Duration;
 
-use footstrike_client::{Client, ClientError, Reply, Ticket};
+use footstrike_client::{BodyError, Client, ClientError, Reply, Ticket};
 use footstrike_msgs::json::{ResultFields, error_message};
 use footstrike_msgs::service::{DEFAULT_PREFIX, OpenErrorKind};
 use footstrike_msgs::{Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownStateV2};
@@ -13,6 +13,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::body::PyBody;
 use crate::columns::{Columns, Inputs};
 use crate::errors::raise;
 use crate::evaluate::{OptionArgs, matrix5, vector};
@@ -115,6 +116,38 @@ pub fn client_error(py: Python<'_>, e: &ClientError) -> PyErr {
         ClientError::Disconnected => raise(py, "DisconnectedError", message, &[]),
         ClientError::Lost(_) => raise(py, "ResultLostError", message, &[]),
         ClientError::InFlightLimit { .. } => raise(py, "InFlightLimitError", message, &[]),
+        _ => raise(py, "ClientError", message, &[]),
+    }
+}
+
+/// A body registration's error as the package's exception: the daemon's refusal as
+/// `BodyRefusedError` (its status, index and value), no answer as `ResultTimeoutError`, the
+/// client's own failure as for any call.
+fn body_error(py: Python<'_>, e: &BodyError) -> PyErr {
+    let message = e.to_string();
+    match e {
+        BodyError::Refused {
+            code, index, value, ..
+        } => {
+            let attrs = || -> PyResult<[(&str, Py<PyAny>); 3]> {
+                Ok([
+                    (
+                        "status",
+                        format!("{code:?}").into_pyobject(py)?.into_any().unbind(),
+                    ),
+                    ("index", index.into_pyobject(py)?.into_any().unbind()),
+                    ("value", value.into_pyobject(py)?.into_any().unbind()),
+                ])
+            };
+            match attrs() {
+                Ok(a) => raise(py, "BodyRefusedError", message, &a),
+                Err(err) => err,
+            }
+        }
+        BodyError::NoAnswer { timeout } => {
+            client_error(py, &ClientError::Timeout { timeout: *timeout })
+        }
+        BodyError::Client(c) => client_error(py, c),
         _ => raise(py, "ClientError", message, &[]),
     }
 }
@@ -333,6 +366,21 @@ impl PyClient {
             }),
             prefix,
         })
+    }
+
+    /// Registers `body` with the daemon for this client's touchdowns; returns its id, for
+    /// `body_id`. The daemon keeps it until `remove_body`, `close` or the client's end, and
+    /// the client registers it again by itself after a daemon restart.
+    fn register_body(&mut self, py: Python<'_>, body: PyRef<'_, PyBody>) -> PyResult<u32> {
+        let params = *body.body.params();
+        let c = self.connection(py)?;
+        on_this_thread(py, || c.client.register_parameters(&params)).map_err(|e| body_error(py, &e))
+    }
+
+    /// Removes the body `body_id` this client registered.
+    fn remove_body(&mut self, py: Python<'_>, body_id: u32) -> PyResult<()> {
+        let c = self.connection(py)?;
+        on_this_thread(py, || c.client.remove_body(body_id)).map_err(|e| body_error(py, &e))
     }
 
     /// The service prefix.

@@ -8,6 +8,7 @@ use footstrike_msgs::{ModelOptions, TouchdownStateV2};
 use footstrike_replay::plan::from_trial;
 use footstrike_replay::replay::Outcome;
 use footstrike_replay::report::json_line;
+use footstrike_replay::scaling::scaled_body;
 use footstrike_replay::trial::Trial;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -18,10 +19,11 @@ use crate::errors::raise;
 
 /// Loads the trial at `manifest_path`, detects its touchdowns and turns each into its state
 /// exactly as `footstrike-replay` does (`plan::from_trial`), evaluates every state with `body`
-/// (default Table 1, the body of a daemon without configuration) through the daemon's own
-/// path to the model, and returns `(trial name, [one dict per touchdown])`. Each dict is the
-/// replay's JSON line for that touchdown (`report::json_line`), parsed: the same keys and the
-/// same numbers as `footstrike-replay TRIAL --json` prints against such a daemon.
+/// (default: the subject's body scaled to the manifest's mass and height, the body the replay
+/// registers with the daemon) through the daemon's own path to the model, and returns
+/// `(trial name, [one dict per touchdown])`. Each dict is the replay's JSON line for that
+/// touchdown (`report::json_line`), parsed: the same keys and the same numbers as
+/// `footstrike-replay TRIAL --json` prints.
 #[pyfunction]
 #[pyo3(signature = (manifest_path, body=None))]
 pub fn read_trial<'py>(
@@ -29,10 +31,17 @@ pub fn read_trial<'py>(
     manifest_path: PathBuf,
     body: Option<PyRef<'py, PyBody>>,
 ) -> PyResult<(String, Bound<'py, PyList>)> {
-    let body = body.map_or_else(Body::table_1, |b| b.body);
+    let body = body.map(|b| b.body);
     let (name, lines) = py
         .detach(|| -> Result<(String, Vec<String>), String> {
             let trial = Trial::load(&manifest_path).map_err(|e| e.to_string())?;
+            let subject = &trial.manifest.manifest.subject;
+            let body = match body {
+                Some(b) => b,
+                None => scaled_body(subject.mass_kg, subject.height_m)
+                    .and_then(Body::new)
+                    .map_err(|e| format!("the subject's body: {e}"))?,
+            };
             // As the replay sends them: version 2, with the manifest's model options.
             let model = trial.manifest.manifest.model.over(ModelOptions::PAPER);
             let lines = from_trial(&trial)

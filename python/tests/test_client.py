@@ -170,3 +170,32 @@ def test_model_options_pass_through_the_daemon(daemon):
             client.evaluate(q, qdot, s, stiffness=1.0)
         with pytest.raises(ValueError, match="restitution and friction take one value"):
             client.submit(q[0], qdot[0], s[0], restitution=[0.1, 0.2])
+
+
+def test_a_registered_body_is_used_and_limited(start_daemon):
+    # A body registered at run time is the one the daemon evaluates with, bit for bit as
+    # footstrike.evaluate with that body; the daemon's limit per client refuses the one too many
+    # with its documented status, and keeps serving.
+    d = start_daemon("bodies", config="[clients]\nmax_bodies = 2\n")
+    q, qdot, s = touchdowns(50, seed=13)
+    runner = footstrike.Body.scaled_to(58.0, 1.64)
+    with footstrike.Client(d.prefix, ready_timeout=30) as client:
+        first = client.register_body(runner)
+        second = client.register_body(footstrike.Body.scaled_to(90.0, 1.92))
+        assert first != second and 0 not in (first, second)
+        with pytest.raises(footstrike.BodyRefusedError) as refused:
+            client.register_body(runner)
+        assert refused.value.status == "TooManyBodies" and refused.value.value == 2
+        remote = client.evaluate(q, qdot, s, body_id=first, timeout=30)
+        assert_same_result(remote, footstrike.evaluate(q, qdot, s, body=runner))
+        default = client.evaluate(q, qdot, s, timeout=30)
+        assert_same_result(default, footstrike.evaluate(q, qdot, s))
+        assert not np.array_equal(remote["effective_mass"], default["effective_mass"])
+        client.remove_body(second)
+        with pytest.raises(footstrike.BodyRefusedError) as refused:
+            client.remove_body(second)
+        assert refused.value.status == "InvalidBodyId"
+        # The removed one's slot is free again; a touchdown naming a removed id is refused.
+        client.register_body(runner)
+        gone = client.evaluate(q[0], qdot[0], s[0], body_id=second, timeout=30)
+        assert gone["status"] == "error" and "body" in gone["error"].lower()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 
 import pytest
@@ -50,17 +51,20 @@ def test_touchdowns_have_their_fields_and_a_data_frame():
     assert df["q_beta"].iloc[3] == tds[3]["state"]["q"][3]
 
 
-def test_another_body():
+def test_the_subjects_body_by_default():
+    # As footstrike-replay registers it: Table 1 scaled to the manifest's mass and height.
     manifest = REPO / "data/gait/opensim-rajagopal-running/run4.toml"
-    table_1 = footstrike.read_trial(manifest)
-    subject = footstrike.read_trial(manifest, body=footstrike.Body.scaled_to(73.5, 1.80))
-    assert [t["state"] for t in subject] == [t["state"] for t in table_1]
-    assert subject[0]["effective_mass"] != table_1[0]["effective_mass"]
-    r = footstrike.evaluate(
-        subject[0]["state"]["q"], subject[0]["state"]["qdot"], subject[0]["state"]["strike_index"],
-        body=footstrike.Body.scaled_to(73.5, 1.80),
-    )
-    assert r["cmske_ratio"] == subject[0]["cmske_ratio"]
+    text = manifest.read_text()
+    mass, height = (float(re.search(rf"^{k} = ([0-9.]+)", text, re.M)[1]) for k in ("mass_kg", "height_m"))
+    own = footstrike.Body.scaled_to(mass, height)
+    default = footstrike.read_trial(manifest)
+    assert list(default) == list(footstrike.read_trial(manifest, body=own))
+    paper = footstrike.read_trial(manifest, body=footstrike.Body.table_1())
+    assert [t["state"] for t in paper] == [t["state"] for t in default]
+    assert paper[0]["effective_mass"] != default[0]["effective_mass"]
+    first = default[0]["state"]
+    r = footstrike.evaluate(first["q"], first["qdot"], first["strike_index"], body=own)
+    assert r["cmske_ratio"] == default[0]["cmske_ratio"]
     assert not math.isnan(r["effective_mass"])
 
 
