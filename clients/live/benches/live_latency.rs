@@ -35,7 +35,10 @@ use std::time::{Duration, Instant};
 use footstrike_live::online::Online;
 use footstrike_live::qtm::data::DataFrame;
 use footstrike_live::qtm::server::Recording;
-use footstrike_msgs::service::{ServiceLimits, open_event, open_publish_subscribe, probe};
+use footstrike_msgs::service::{
+    ServiceLimits, open_event, open_existing_event, open_existing_publish_subscribe,
+    open_publish_subscribe, probe,
+};
 use footstrike_msgs::{
     Foot, ImpactResultV2, ModelOptions, ServiceNames, StatusCode, TouchdownState, TouchdownStateV2,
 };
@@ -143,16 +146,12 @@ impl Echo {
                     ServiceLimits::TOUCHDOWN,
                 )?;
                 let td_event = open_event(&node, &names.touchdown_v2, ServiceLimits::TOUCHDOWN)?;
-                let im = open_publish_subscribe::<ImpactResultV2>(
-                    &node,
-                    &names.impact_v2,
-                    ServiceLimits::IMPACT,
-                )?;
-                let im_event = open_event(&node, &names.impact_v2, ServiceLimits::IMPACT)?;
                 let subscriber = td.subscriber_builder().create()?;
                 let listener = td_event.listener_builder().create()?;
-                let publisher = im.publisher_builder().create()?;
-                let notifier = im_event.notifier_builder().create()?;
+                // Each version-2 client reads its results on a service of its own, which it
+                // created before its readiness probe (as the daemon does, the echo opens it on
+                // the client's first message).
+                let mut clients = std::collections::HashMap::new();
                 let _ = tx.send(Ok(()));
                 let waitset = WaitSetBuilder::new()
                     .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -176,7 +175,21 @@ impl Echo {
                                 ..ImpactResultV2::default()
                             }
                         };
+                        let client = s.client();
                         drop(s);
+                        if let std::collections::hash_map::Entry::Vacant(e) = clients.entry(client)
+                        {
+                            let name = names.client_impact(client);
+                            let limits = ServiceLimits::CLIENT_IMPACT;
+                            let im = open_existing_publish_subscribe::<ImpactResultV2>(
+                                &node, &name, limits,
+                            )?;
+                            let im_event = open_existing_event(&node, &name, limits)?;
+                            let publisher = im.publisher_builder().create()?;
+                            let notifier = im_event.notifier_builder().create()?;
+                            e.insert((publisher, notifier, im, im_event));
+                        }
+                        let (publisher, notifier, _, _) = &clients[&client];
                         publisher.loan_uninit()?.write_payload(r).send()?;
                         notifier.notify()?;
                         answered += 1;
