@@ -1007,25 +1007,18 @@ impl Measured for LibTarget {
         if wake != Wake::Event {
             return Err("the client library only waits on events".into());
         }
-        let mut client = self.client.borrow_mut();
-        let mut out = Vec::with_capacity(block.samples);
-        for i in 0..block.warmup + block.samples {
-            let t0 = Instant::now();
-            let r = client.evaluate(Self::touchdown(), ANSWER_TIMEOUT)?;
-            let dt = t0.elapsed();
-            if !r.is_ok() {
-                return Err(format!("rejected with status {}", r.status).into());
-            }
-            if i >= block.warmup {
-                out.push(dt.as_nanos() as u64);
-            }
-        }
-        Ok(out)
+        lib_latency(&mut self.client.borrow_mut(), wake, block)
     }
 
     fn throughput(&self, block: &Settings) -> BenchResult<f64> {
+        Self::throughput_of(&mut self.client.borrow_mut(), block)
+    }
+}
+
+impl LibTarget {
+    /// Pipelined messages per second of `client`, at most `block.window` in flight.
+    fn throughput_of(client: &mut footstrike_client::Client, block: &Settings) -> BenchResult<f64> {
         use footstrike_client::Reply;
-        let mut client = self.client.borrow_mut();
         let n = block.throughput_msgs;
         let (mut sent, mut received) = (0u64, 0u64);
         let mut stalled_since: Option<Instant> = None;
@@ -1149,12 +1142,541 @@ fn against(prefix: &str, settings: &Settings) -> BenchResult<()> {
     Ok(())
 }
 
+// ---------------------------------------------------------------------------------------------
+// Many clients at once (`--clients N`)
+
+/// A bare echo of the version-2 services: one node, the touchdown service with the daemon's
+/// QoS, and each client answered on its own result service `<prefix>/v2/impact/<id>`, which
+/// the client created before its readiness probe; the echo opens it on the client's first
+/// message, as the daemon binds it at the handshake.
+struct EchoV2 {
+    state: Arc<AtomicU8>,
+    thread: Option<JoinHandle<Result<u64, String>>>,
+}
+
+impl EchoV2 {
+    fn start(prefix: &str, wake: Wake) -> BenchResult<Self> {
+        use footstrike_msgs::service::{
+            open_event, open_existing_event, open_existing_publish_subscribe,
+            open_publish_subscribe, probe,
+        };
+        use footstrike_msgs::{ImpactResultV2, TouchdownStateV2};
+        let names = ServiceNames::new(prefix);
+        let state = Arc::new(AtomicU8::new(RUN));
+        let thread_state = state.clone();
+        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
+        let cpu = Pin::from_env().server_cpu();
+        let thread = std::thread::spawn(move || {
+            let run = || -> BenchResult<u64> {
+                Pin::pin_self(cpu)?;
+                let node = node("bench-echo-v2")?;
+                let td = open_publish_subscribe::<TouchdownStateV2>(
+                    &node,
+                    &names.touchdown_v2,
+                    ServiceLimits::TOUCHDOWN,
+                )?;
+                let td_event = open_event(&node, &names.touchdown_v2, ServiceLimits::TOUCHDOWN)?;
+                let subscriber = td
+                    .subscriber_builder()
+                    .buffer_size(ServiceLimits::TOUCHDOWN.subscriber_buffer)
+                    .create()?;
+                let listener = td_event.listener_builder().create()?;
+                let mut clients = std::collections::HashMap::new();
+                let _ = ready_tx.send(Ok(()));
+                let waitset = WaitSetBuilder::new()
+                    .signal_handling_mode(SignalHandlingMode::Disabled)
+                    .create::<Svc>()?;
+                let _guard = waitset.attach_notification(&listener)?;
+                let _tick = waitset.attach_interval(Duration::from_millis(50))?;
+                let drain_every = echo_drain_every();
+                let mut answered = 0u64;
+                loop {
+                    match thread_state.load(Ordering::Relaxed) {
+                        RUN => {}
+                        PAUSE if wake == Wake::Busy => {
+                            std::thread::park_timeout(Duration::from_millis(20));
+                            continue;
+                        }
+                        PAUSE => {}
+                        _ => break,
+                    }
+                    if wake == Wake::Event {
+                        waitset.wait_and_process_once(|_| CallbackProgression::Continue)?;
+                        listener.try_wait(|_| {})?;
+                    }
+                    let mut got = false;
+                    while let Some(s) = subscriber.receive()? {
+                        got = true;
+                        let r = if probe::is_probe_v2(&s) {
+                            probe::pong_v2(&s, 0)
+                        } else {
+                            ImpactResultV2 {
+                                status: StatusCode::Ok as u32,
+                                source: s.source,
+                                sequence: s.sequence,
+                                capture_time_ns: s.capture_time_ns,
+                                compute_time_ns: unix_ns(),
+                                body_id: s.body_id,
+                                ..ImpactResultV2::default()
+                            }
+                        };
+                        let client = s.client();
+                        drop(s);
+                        if let std::collections::hash_map::Entry::Vacant(e) = clients.entry(client)
+                        {
+                            let name = names.client_impact(client);
+                            let limits = ServiceLimits::CLIENT_IMPACT;
+                            let im = open_existing_publish_subscribe::<ImpactResultV2>(
+                                &node, &name, limits,
+                            )?;
+                            let im_event = open_existing_event(&node, &name, limits)?;
+                            let publisher = im
+                                .publisher_builder()
+                                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                                .create()?;
+                            let notifier = im_event.notifier_builder().create()?;
+                            e.insert((publisher, notifier, im, im_event));
+                        }
+                        let (publisher, notifier, _, _) = &clients[&client];
+                        publisher.loan_uninit()?.write_payload(r).send()?;
+                        notifier.notify()?;
+                        answered += 1;
+                        if wake == Wake::Busy && answered.is_multiple_of(drain_every) {
+                            listener.try_wait(|_| {})?;
+                        }
+                    }
+                    if !got && wake == Wake::Busy {
+                        std::hint::spin_loop();
+                    }
+                }
+                Ok(answered)
+            };
+            run().map_err(|e| {
+                let msg = e.to_string();
+                let _ = ready_tx.send(Err(msg.clone()));
+                msg
+            })
+        });
+        match ready_rx.recv_timeout(ANSWER_TIMEOUT) {
+            Ok(Ok(())) => Ok(EchoV2 {
+                state,
+                thread: Some(thread),
+            }),
+            Ok(Err(e)) => Err(format!("version-2 echo failed to start: {e}").into()),
+            Err(_) => Err("version-2 echo did not start".into()),
+        }
+    }
+
+    fn set(&self, state: u8) {
+        self.state.store(state, Ordering::Relaxed);
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
+    }
+
+    /// Stops the echo; the number of touchdowns it answered.
+    fn stop(mut self) -> BenchResult<u64> {
+        self.set(STOP);
+        let thread = self.thread.take().ok_or("echo already stopped")?;
+        Ok(thread
+            .join()
+            .map_err(|_| "echo thread panicked")?
+            .map_err(|e| format!("version-2 echo: {e}"))?)
+    }
+}
+
+impl Drop for EchoV2 {
+    fn drop(&mut self) {
+        self.state.store(STOP, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Round trips of one `footstrike-client` client: `evaluate` (sleeping on the result event)
+/// when `wake` is `Event`, else `submit` and spinning on `try_recv`.
+fn lib_latency(
+    client: &mut footstrike_client::Client,
+    wake: Wake,
+    block: &Settings,
+) -> BenchResult<Vec<u64>> {
+    use footstrike_client::Reply;
+    let mut out = Vec::with_capacity(block.samples);
+    for i in 0..block.warmup + block.samples {
+        let t0 = Instant::now();
+        let r = match wake {
+            Wake::Event => client.evaluate(LibTarget::touchdown(), ANSWER_TIMEOUT)?,
+            Wake::Busy => {
+                client.submit(LibTarget::touchdown())?;
+                let mut spins = 0u32;
+                loop {
+                    match client.try_recv()? {
+                        Some(Reply::Result(r)) => break r,
+                        Some(other) => return Err(format!("unexpected reply {other:?}").into()),
+                        None => {
+                            std::hint::spin_loop();
+                            spins = spins.wrapping_add(1);
+                            if spins.is_multiple_of(4096) && t0.elapsed() > ANSWER_TIMEOUT {
+                                return Err("no result within the answer timeout".into());
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        let dt = t0.elapsed();
+        if !r.is_ok() {
+            return Err(format!("rejected with status {}", r.status).into());
+        }
+        if i >= block.warmup {
+            out.push(dt.as_nanos() as u64);
+        }
+    }
+    Ok(out)
+}
+
+/// What a [`Fleet`] worker does next.
+#[derive(Clone, Copy)]
+enum Job {
+    Latency(Wake, Settings),
+    Throughput(Settings),
+}
+
+/// What a [`Fleet`] worker measured.
+enum Done {
+    Latency(Vec<u64>),
+    /// Messages and the time from the common start to the last of them.
+    Throughput(u64, Duration),
+}
+
+/// `n` client threads, each with its own node and `footstrike-client` client (so its own
+/// result service), against one server; every job starts on all of them at once (a barrier).
+struct Fleet {
+    label: String,
+    echo: Option<EchoV2>,
+    daemon: Option<ChildDaemon>,
+    jobs: Vec<mpsc::Sender<Job>>,
+    done: mpsc::Receiver<Result<Done, String>>,
+    workers: Vec<JoinHandle<Result<(u64, u64), String>>>,
+}
+
+impl Fleet {
+    fn echo(n: usize, wake: Wake, window: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!("fleet-echo-{}", wake.name()));
+        let echo = EchoV2::start(&prefix, wake)?;
+        let mut fleet = Self::connect(n, &prefix, window, format!("{n} x echo ({})", wake.name()))?;
+        echo.set(PAUSE);
+        fleet.echo = Some(echo);
+        Ok(fleet)
+    }
+
+    fn daemon(n: usize, spin_us: u64, window: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!("fleet-daemon-spin{spin_us}"));
+        let daemon = start_daemon(&prefix, spin_us)?;
+        let label = if spin_us == 0 {
+            format!("{n} x footstrike-client, daemon (no spin)")
+        } else {
+            format!("{n} x footstrike-client, daemon (spin {spin_us} us)")
+        };
+        let mut fleet = Self::connect(n, &prefix, window, label)
+            .map_err(|e| format!("{e} (daemon log: {})", log_of(&daemon)))?;
+        fleet.daemon = Some(daemon);
+        Ok(fleet)
+    }
+
+    /// Starts `n` workers, each connecting its client to `prefix`.
+    fn connect(n: usize, prefix: &str, window: u64, label: String) -> BenchResult<Self> {
+        let barrier = Arc::new(std::sync::Barrier::new(n));
+        let (done_tx, done) = mpsc::channel();
+        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
+        let mut jobs = Vec::new();
+        let mut workers = Vec::new();
+        for _ in 0..n {
+            let (job_tx, job_rx) = mpsc::channel::<Job>();
+            jobs.push(job_tx);
+            let (prefix, barrier, done_tx, ready_tx) = (
+                prefix.to_string(),
+                barrier.clone(),
+                done_tx.clone(),
+                ready_tx.clone(),
+            );
+            workers.push(std::thread::spawn(move || {
+                let mut client = match footstrike_client::Client::builder(&prefix)
+                    .max_in_flight(window as usize)
+                    .ready_timeout(Duration::from_secs(20))
+                    .connect()
+                {
+                    Ok(c) => {
+                        let _ = ready_tx.send(Ok(()));
+                        c
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e.to_string()));
+                        return Err(e.to_string());
+                    }
+                };
+                while let Ok(job) = job_rx.recv() {
+                    barrier.wait();
+                    let t0 = Instant::now();
+                    let out = match job {
+                        Job::Latency(wake, block) => {
+                            lib_latency(&mut client, wake, &block).map(Done::Latency)
+                        }
+                        Job::Throughput(block) => {
+                            let target = LibTarget::throughput_of(&mut client, &block);
+                            target.map(|_| Done::Throughput(block.throughput_msgs, t0.elapsed()))
+                        }
+                    };
+                    let _ = done_tx.send(out.map_err(|e| e.to_string()));
+                }
+                let stats = client.stats();
+                Ok((stats.results, stats.lost))
+            }));
+        }
+        for _ in 0..n {
+            ready_rx
+                .recv_timeout(Duration::from_secs(30))
+                .map_err(|_| "a client did not connect")??;
+        }
+        Ok(Fleet {
+            label,
+            echo: None,
+            daemon: None,
+            jobs,
+            done,
+            workers,
+        })
+    }
+
+    /// Runs `job` on every worker at once; their answers.
+    fn run(&self, job: Job) -> BenchResult<Vec<Done>> {
+        if let Some(e) = &self.echo {
+            e.set(RUN);
+        }
+        for j in &self.jobs {
+            j.send(job).map_err(|_| "a client thread ended")?;
+        }
+        let mut out = Vec::with_capacity(self.jobs.len());
+        let mut failed = None;
+        for _ in 0..self.jobs.len() {
+            match self.done.recv_timeout(Duration::from_secs(120)) {
+                Ok(Ok(d)) => out.push(d),
+                Ok(Err(e)) => failed = Some(e),
+                Err(_) => failed = Some("a client did not finish".into()),
+            }
+        }
+        if let Some(e) = &self.echo {
+            e.set(PAUSE);
+        }
+        match failed {
+            Some(e) => Err(format!("{}: {e}", self.label).into()),
+            None => Ok(out),
+        }
+    }
+
+    /// Ends the clients and stops the server: a summary line.
+    fn finish(self) -> BenchResult<String> {
+        let Fleet {
+            label,
+            echo,
+            daemon,
+            jobs,
+            workers,
+            ..
+        } = self;
+        drop(jobs);
+        let (mut results, mut lost) = (0, 0);
+        for w in workers {
+            let (r, l) = w.join().map_err(|_| "client thread panicked")??;
+            results += r;
+            lost += l;
+        }
+        let mut line = format!("{label}: {results} results, {lost} lost");
+        if let Some(e) = echo {
+            line += &format!("; {} answered", e.stop()?);
+        }
+        if let Some(d) = daemon {
+            let log = log_of(&d).to_string();
+            line += &format!("; stopped on SIGTERM: {}; log {log}", d.stop()?);
+        }
+        Ok(line)
+    }
+}
+
+impl Measured for Fleet {
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+
+    /// The round trips of all clients, pooled; each client makes `block`'s count.
+    fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>> {
+        let mut pooled = Vec::new();
+        for d in self.run(Job::Latency(wake, *block))? {
+            if let Done::Latency(ns) = d {
+                pooled.extend(ns);
+            }
+        }
+        Ok(pooled)
+    }
+
+    /// Aggregate rate: `block.throughput_msgs` shared among the clients, over the time until
+    /// the last of them has all its results.
+    fn throughput(&self, block: &Settings) -> BenchResult<f64> {
+        let n = self.jobs.len() as u64;
+        let each = Settings {
+            throughput_msgs: (block.throughput_msgs / n).max(block.window),
+            ..*block
+        };
+        let (mut msgs, mut wall) = (0u64, Duration::ZERO);
+        for d in self.run(Job::Throughput(each))? {
+            if let Done::Throughput(m, t) = d {
+                msgs += m;
+                wall = wall.max(t);
+            }
+        }
+        Ok(msgs as f64 / wall.as_secs_f64())
+    }
+}
+
+/// `--clients N` (or `FOOTSTRIKE_BENCH_CLIENTS=N`): the daemon's round trips and pipelined
+/// throughput with `n` clients at once, beside a bare version-2 echo answering each client on
+/// its own result service, interleaved over rounds as the single-client rows.
+fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
+    let spin = spin_us();
+    println!(
+        "footstrike daemon vs bare iceoryx2 echo, {n} clients at once (footstrike-client, each \
+         its own node and result service)"
+    );
+    println!(
+        "mode: {}; per row {} rounds of (warm-up {} + {} round trips) per client, interleaved; \
+         throughput {} msgs shared by the clients, window {} each",
+        if settings.quick { "quick" } else { "full" },
+        settings.rounds,
+        settings.warmup / settings.rounds,
+        settings.samples / settings.rounds,
+        settings.throughput_msgs,
+        settings.window,
+    );
+    let pin = Pin::from_env();
+    println!(
+        "cpus {}; placement {}; loadavg at start {}",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        pin.name(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
+    if pin != Pin::None {
+        // Only the client threads go to CPU 0 (they inherit the affinity of this thread).
+        Pin::pin_self(Some(0))?;
+    }
+    let echo_event = Fleet::echo(n, Wake::Event, settings.window)?;
+    let echo_busy = Fleet::echo(n, Wake::Busy, settings.window)?;
+    let daemon = Fleet::daemon(n, 0, settings.window)?;
+    let daemon_spin = Fleet::daemon(n, spin, settings.window)?;
+    println!();
+
+    let mut rows = Vec::new();
+    let mut checks: Vec<(String, f64, f64, f64, bool)> = Vec::new();
+    for (wake, echo, matched) in [
+        (Wake::Event, &echo_event, &daemon),
+        (Wake::Busy, &echo_busy, &daemon_spin),
+    ] {
+        let group = format!("{} round trip", wake.name());
+        let targets: [&dyn Measured; 3] = [echo, &daemon, &daemon_spin];
+        let (lat, rounds) = interleaved_latency(&targets, wake, settings)?;
+        for (i, (t, l)) in targets.iter().zip(&lat).enumerate() {
+            rows.push(Row::Latency {
+                group: group.clone(),
+                server: t.label(),
+                lat: *l,
+                base: (i > 0).then(|| (lat[0].p50, paired_ratio(&rounds[i], &rounds[0]))),
+            });
+        }
+        let m = if std::ptr::eq(matched, &daemon) { 1 } else { 2 };
+        checks.push((
+            format!("{group} p50: {} / {}", matched.label, echo.label),
+            paired_ratio(&rounds[m], &rounds[0]),
+            lat[m].p50 / lat[0].p50,
+            1.3,
+            false,
+        ));
+    }
+    let targets: [&dyn Measured; 4] = [&echo_event, &daemon, &echo_busy, &daemon_spin];
+    let (rates, rounds) = interleaved_throughput(&targets, settings)?;
+    for (i, (t, r)) in targets.iter().zip(&rates).enumerate() {
+        let base = i / 2 * 2;
+        rows.push(Row::Throughput {
+            server: t.label(),
+            rate: *r,
+            base: (i != base).then(|| (rates[base], paired_ratio(&rounds[i], &rounds[base]))),
+        });
+    }
+    for (d, e) in [(1, 0), (3, 2)] {
+        checks.push((
+            format!("pipelined: {} / {}", targets[d].label(), targets[e].label()),
+            paired_ratio(&rounds[d], &rounds[e]),
+            rates[d] / rates[e],
+            0.8,
+            true,
+        ));
+    }
+    print_rows(&rows);
+    println!(
+        "latency: pooled over all clients; ratio: p50 (throughput: aggregate rate) over the first \
+         row of its group (pipelined: the echo above it)"
+    );
+    println!();
+    println!(
+        "targets (same-run ratios: paired = median over rounds of the per-round ratio; pooled):"
+    );
+    for (what, value, pooled, target, higher_is_better) in &checks {
+        let ok = if *higher_is_better {
+            value >= target
+        } else {
+            value <= target
+        };
+        println!(
+            "  {:<80} {:>8.3} {:>8.3}  (target {} {})  {}",
+            what,
+            value,
+            pooled,
+            if *higher_is_better { ">=" } else { "<=" },
+            target,
+            if ok { "met" } else { "MISSED" }
+        );
+    }
+    println!(
+        "loadavg at end {}",
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
+    for f in [echo_event, echo_busy, daemon, daemon_spin] {
+        println!("{}", f.finish()?);
+    }
+    Ok(())
+}
+
 fn main() -> BenchResult<()> {
     let settings = Settings::from_env();
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--against") {
         let prefix = args.get(i + 1).ok_or("--against needs a service prefix")?;
         return against(prefix, &settings);
+    }
+    let clients = match args.iter().position(|a| a == "--clients") {
+        Some(i) => Some(args.get(i + 1).ok_or("--clients needs a number")?.clone()),
+        None => std::env::var("FOOTSTRIKE_BENCH_CLIENTS").ok(),
+    };
+    if let Some(n) = clients.filter(|n| !n.is_empty()) {
+        let n: usize = n
+            .parse()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| format!("--clients: not a positive number: {n}"))?;
+        return many_clients(n, &settings);
     }
     let spin = spin_us();
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
