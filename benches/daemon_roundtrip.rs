@@ -6,6 +6,7 @@
 //! cargo bench --bench daemon_roundtrip              # full run, about a minute
 //! cargo bench --bench daemon_roundtrip -- --quick   # a few seconds (or FOOTSTRIKE_BENCH_QUICK=1)
 //! cargo bench --bench daemon_roundtrip -- --against P # only the client, against a running server
+//! cargo bench --bench daemon_roundtrip -- --clients 8  # 8 clients at once (with --quick: seconds)
 //! ```
 //!
 //! `FOOTSTRIKE_BENCH_SPIN_US` (default 50) sets `--spin-us` of the spinning daemon.
@@ -25,6 +26,13 @@
 //! Modes of the client: `busy` spins on its subscriber for the answer; `event` sleeps on a
 //! WaitSet attached to the impact listener. Pipelined throughput: the client keeps a bounded
 //! window of touchdowns in flight and busy-polls for the answers.
+//!
+//! `--clients N` (or `FOOTSTRIKE_BENCH_CLIENTS=N`) runs instead N client threads at once, each
+//! with its own node and `footstrike-client` client (so its own result service
+//! `<prefix>/v2/impact/<id>`), against the daemon (no spin, and spinning) and against a bare
+//! version-2 echo (busy or event-woken) that answers each client on its own service. Latency
+//! rows pool the round trips of all clients; pipelined rows give the aggregate rate (every
+//! client's messages over the wall time from the first start to the last result).
 //!
 //! Only same-run ratios count: on the 2-core VM the absolute figures follow the machine's load.
 
@@ -1346,8 +1354,8 @@ enum Job {
 /// What a [`Fleet`] worker measured.
 enum Done {
     Latency(Vec<u64>),
-    /// Messages and the time from the common start to the last of them.
-    Throughput(u64, Duration),
+    /// Messages, when this client started (after the barrier) and when it had all results.
+    Throughput(u64, Instant, Instant),
 }
 
 /// `n` client threads, each with its own node and `footstrike-client` client (so its own
@@ -1425,7 +1433,9 @@ impl Fleet {
                         }
                         Job::Throughput(block) => {
                             let target = LibTarget::throughput_of(&mut client, &block);
-                            target.map(|_| Done::Throughput(block.throughput_msgs, t0.elapsed()))
+                            target.map(|_| {
+                                Done::Throughput(block.throughput_msgs, t0, Instant::now())
+                            })
                         }
                     };
                     let _ = done_tx.send(out.map_err(|e| e.to_string()));
@@ -1520,22 +1530,20 @@ impl Measured for Fleet {
         Ok(pooled)
     }
 
-    /// Aggregate rate: `block.throughput_msgs` shared among the clients, over the time until
-    /// the last of them has all its results.
+    /// Aggregate rate: `block.throughput_msgs` from each client, over the wall time
+    /// from the first client's start to the last client's last result (the clients' own
+    /// times would overlap little when they run one after another on a busy CPU).
     fn throughput(&self, block: &Settings) -> BenchResult<f64> {
-        let n = self.jobs.len() as u64;
-        let each = Settings {
-            throughput_msgs: (block.throughput_msgs / n).max(block.window),
-            ..*block
-        };
-        let (mut msgs, mut wall) = (0u64, Duration::ZERO);
-        for d in self.run(Job::Throughput(each))? {
-            if let Done::Throughput(m, t) = d {
+        let (mut msgs, mut first, mut last) = (0u64, None::<Instant>, None::<Instant>);
+        for d in self.run(Job::Throughput(*block))? {
+            if let Done::Throughput(m, start, end) = d {
                 msgs += m;
-                wall = wall.max(t);
+                first = Some(first.map_or(start, |f| f.min(start)));
+                last = Some(last.map_or(end, |l| l.max(end)));
             }
         }
-        Ok(msgs as f64 / wall.as_secs_f64())
+        let wall = last.zip(first).ok_or("no client measured")?;
+        Ok(msgs as f64 / (wall.0 - wall.1).as_secs_f64())
     }
 }
 
@@ -1550,7 +1558,7 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
     );
     println!(
         "mode: {}; per row {} rounds of (warm-up {} + {} round trips) per client, interleaved; \
-         throughput {} msgs shared by the clients, window {} each",
+         throughput {} msgs per client, window {} each",
         if settings.quick { "quick" } else { "full" },
         settings.rounds,
         settings.warmup / settings.rounds,
