@@ -13,9 +13,12 @@
 use std::fmt;
 
 use iceoryx2::prelude::*;
-use iceoryx2::service::builder::event::{EventCreateError, EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::event::{
+    Builder as EventBuilder, EventCreateError, EventOpenError, EventOpenOrCreateError,
+};
 use iceoryx2::service::builder::publish_subscribe::{
-    PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+    Builder as PublishSubscribeBuilder, PublishSubscribeCreateError, PublishSubscribeOpenError,
+    PublishSubscribeOpenOrCreateError,
 };
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use iceoryx2::service::service_name::ServiceNameError;
@@ -213,6 +216,59 @@ pub fn service_name(name: &str) -> Result<ServiceName, OpenError> {
     })
 }
 
+/// The publish-subscribe builder of `name` with `limits`: safe overflow off, history 0.
+fn publish_subscribe_builder<T>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<PublishSubscribeBuilder<T, (), ipc::Service>, OpenError>
+where
+    T: std::fmt::Debug + ZeroCopySend + 'static,
+{
+    Ok(node
+        .service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
+        .max_nodes(limits.max_nodes)
+        .history_size(0)
+        .enable_safe_overflow(false))
+}
+
+/// The event builder of `name`, paired with the pub/sub service of `limits`: one notifier per
+/// publisher, one listener per subscriber.
+fn event_builder(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<EventBuilder<ipc::Service>, OpenError> {
+    Ok(node
+        .service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(limits.max_publishers)
+        .max_listeners(limits.max_subscribers)
+        .max_nodes(limits.max_nodes))
+}
+
+/// `e`, opening or creating the publish-subscribe service `name`, as an [`OpenError`].
+fn publish_subscribe_error(name: &str, e: PublishSubscribeOpenOrCreateError) -> OpenError {
+    OpenError {
+        service: name.to_owned(),
+        kind: publish_subscribe_kind(&e),
+        source: OpenErrorSource::PublishSubscribe(e),
+    }
+}
+
+/// `e`, opening or creating the event service `name`, as an [`OpenError`].
+fn event_error(name: &str, e: EventOpenOrCreateError) -> OpenError {
+    OpenError {
+        service: name.to_owned(),
+        kind: event_kind(&e),
+        source: OpenErrorSource::Event(e),
+    }
+}
+
 /// Opens (or creates) the publish-subscribe service `name` with `limits`: safe overflow off,
 /// history 0.
 pub fn open_publish_subscribe<T>(
@@ -223,20 +279,9 @@ pub fn open_publish_subscribe<T>(
 where
     T: std::fmt::Debug + ZeroCopySend + 'static,
 {
-    node.service_builder(&service_name(name)?)
-        .publish_subscribe::<T>()
-        .max_publishers(limits.max_publishers)
-        .max_subscribers(limits.max_subscribers)
-        .subscriber_max_buffer_size(limits.subscriber_buffer)
-        .max_nodes(limits.max_nodes)
-        .history_size(0)
-        .enable_safe_overflow(false)
+    publish_subscribe_builder::<T>(node, name, limits)?
         .open_or_create()
-        .map_err(|e| OpenError {
-            service: name.to_owned(),
-            kind: publish_subscribe_kind(&e),
-            source: OpenErrorSource::PublishSubscribe(e),
-        })
+        .map_err(|e| publish_subscribe_error(name, e))
 }
 
 /// Opens (or creates) the event service `name` paired with the pub/sub service of `limits`:
@@ -246,17 +291,9 @@ pub fn open_event(
     name: &str,
     limits: ServiceLimits,
 ) -> Result<event::PortFactory<ipc::Service>, OpenError> {
-    node.service_builder(&service_name(name)?)
-        .event()
-        .max_notifiers(limits.max_publishers)
-        .max_listeners(limits.max_subscribers)
-        .max_nodes(limits.max_nodes)
+    event_builder(node, name, limits)?
         .open_or_create()
-        .map_err(|e| OpenError {
-            service: name.to_owned(),
-            kind: event_kind(&e),
-            source: OpenErrorSource::Event(e),
-        })
+        .map_err(|e| event_error(name, e))
 }
 
 /// Creates the publish-subscribe service `name` with `limits` (as [`open_publish_subscribe`]),
@@ -270,22 +307,11 @@ pub fn create_publish_subscribe<T>(
 where
     T: std::fmt::Debug + ZeroCopySend + 'static,
 {
-    node.service_builder(&service_name(name)?)
-        .publish_subscribe::<T>()
-        .max_publishers(limits.max_publishers)
-        .max_subscribers(limits.max_subscribers)
-        .subscriber_max_buffer_size(limits.subscriber_buffer)
-        .max_nodes(limits.max_nodes)
-        .history_size(0)
-        .enable_safe_overflow(false)
+    publish_subscribe_builder::<T>(node, name, limits)?
         .create()
         .map_err(|e| {
             let e = PublishSubscribeOpenOrCreateError::PublishSubscribeCreateError(e);
-            OpenError {
-                service: name.to_owned(),
-                kind: publish_subscribe_kind(&e),
-                source: OpenErrorSource::PublishSubscribe(e),
-            }
+            publish_subscribe_error(name, e)
         })
 }
 
@@ -299,22 +325,11 @@ pub fn open_existing_publish_subscribe<T>(
 where
     T: std::fmt::Debug + ZeroCopySend + 'static,
 {
-    node.service_builder(&service_name(name)?)
-        .publish_subscribe::<T>()
-        .max_publishers(limits.max_publishers)
-        .max_subscribers(limits.max_subscribers)
-        .subscriber_max_buffer_size(limits.subscriber_buffer)
-        .max_nodes(limits.max_nodes)
-        .history_size(0)
-        .enable_safe_overflow(false)
+    publish_subscribe_builder::<T>(node, name, limits)?
         .open()
         .map_err(|e| {
             let e = PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e);
-            OpenError {
-                service: name.to_owned(),
-                kind: publish_subscribe_kind(&e),
-                source: OpenErrorSource::PublishSubscribe(e),
-            }
+            publish_subscribe_error(name, e)
         })
 }
 
@@ -325,20 +340,9 @@ pub fn create_event(
     name: &str,
     limits: ServiceLimits,
 ) -> Result<event::PortFactory<ipc::Service>, OpenError> {
-    node.service_builder(&service_name(name)?)
-        .event()
-        .max_notifiers(limits.max_publishers)
-        .max_listeners(limits.max_subscribers)
-        .max_nodes(limits.max_nodes)
+    event_builder(node, name, limits)?
         .create()
-        .map_err(|e| {
-            let e = EventOpenOrCreateError::EventCreateError(e);
-            OpenError {
-                service: name.to_owned(),
-                kind: event_kind(&e),
-                source: OpenErrorSource::Event(e),
-            }
-        })
+        .map_err(|e| event_error(name, EventOpenOrCreateError::EventCreateError(e)))
 }
 
 /// Opens the existing event service `name` paired with the pub/sub service of `limits`;
@@ -348,20 +352,9 @@ pub fn open_existing_event(
     name: &str,
     limits: ServiceLimits,
 ) -> Result<event::PortFactory<ipc::Service>, OpenError> {
-    node.service_builder(&service_name(name)?)
-        .event()
-        .max_notifiers(limits.max_publishers)
-        .max_listeners(limits.max_subscribers)
-        .max_nodes(limits.max_nodes)
+    event_builder(node, name, limits)?
         .open()
-        .map_err(|e| {
-            let e = EventOpenOrCreateError::EventOpenError(e);
-            OpenError {
-                service: name.to_owned(),
-                kind: event_kind(&e),
-                source: OpenErrorSource::Event(e),
-            }
-        })
+        .map_err(|e| event_error(name, EventOpenOrCreateError::EventOpenError(e)))
 }
 
 #[cfg(test)]
