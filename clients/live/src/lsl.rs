@@ -87,6 +87,28 @@ pub struct Outlet {
 unsafe impl Send for Outlet {}
 unsafe impl Sync for Outlet {}
 
+/// Loads liblsl from `FOOTSTRIKE_LIBLSL`, else `liblsl.so`; returns it and the path tried.
+fn load() -> Result<(Library, String), LslError> {
+    let path = std::env::var("FOOTSTRIKE_LIBLSL").unwrap_or_else(|_| "liblsl.so".into());
+    // SAFETY: loading liblsl runs its initialisers, which have no preconditions.
+    match unsafe { Library::new(&path) } {
+        Ok(lib) => Ok((lib, path)),
+        Err(source) => Err(LslError::Load { path, source }),
+    }
+}
+
+/// The function `name` (NUL-terminated) of `lib`, loaded from `path`, as a `T`: one of the
+/// signatures above, which must be that of liblsl's C API function (lsl_c.h).
+fn symbol<T: Copy>(lib: &Library, path: &str, name: &[u8]) -> Result<T, LslError> {
+    // SAFETY: the callers name liblsl's C API functions with their lsl_c.h signatures.
+    unsafe { lib.get::<T>(name) }
+        .map(|f| *f)
+        .map_err(|source| LslError::Load {
+            path: path.to_owned(),
+            source,
+        })
+}
+
 fn cstr(s: &str) -> Result<CString, LslError> {
     CString::new(s).map_err(|_| LslError::Call(format!("{s:?} has a NUL byte")))
 }
@@ -94,19 +116,10 @@ fn cstr(s: &str) -> Result<CString, LslError> {
 impl Outlet {
     /// Loads liblsl and opens the outlet `name` (source id from `pipeline` and `subject`).
     pub fn open(name: &str, pipeline: u32, subject: u16) -> Result<Outlet, LslError> {
-        let path = std::env::var("FOOTSTRIKE_LIBLSL").unwrap_or_else(|_| "liblsl.so".into());
-        // SAFETY: loading liblsl runs its initialisers, which have no preconditions.
-        let lib = unsafe { Library::new(&path) }.map_err(|source| LslError::Load {
-            path: path.clone(),
-            source,
-        })?;
+        let (lib, path) = load()?;
         macro_rules! sym {
             ($name:literal, $t:ty) => {
-                // SAFETY: the symbol is liblsl's C API function of this signature (lsl_c.h).
-                *unsafe { lib.get::<$t>($name) }.map_err(|source| LslError::Load {
-                    path: path.clone(),
-                    source,
-                })?
+                symbol::<$t>(&lib, &path, $name)?
             };
         }
         let create_info = sym!(b"lsl_create_streaminfo\0", CreateInfo);
@@ -366,19 +379,10 @@ impl Inlet {
     /// Resolves the stream `name` (waiting up to `timeout_s`), reads its description and opens
     /// it.
     pub fn open(name: &str, timeout_s: f64) -> Result<Inlet, LslError> {
-        let path = std::env::var("FOOTSTRIKE_LIBLSL").unwrap_or_else(|_| "liblsl.so".into());
-        // SAFETY: as for the outlet.
-        let lib = unsafe { Library::new(&path) }.map_err(|source| LslError::Load {
-            path: path.clone(),
-            source,
-        })?;
+        let (lib, path) = load()?;
         macro_rules! sym {
             ($name:literal, $t:ty) => {
-                // SAFETY: the symbol is liblsl's C API function of this signature (lsl_c.h).
-                *unsafe { lib.get::<$t>($name) }.map_err(|source| LslError::Load {
-                    path: path.clone(),
-                    source,
-                })?
+                symbol::<$t>(&lib, &path, $name)?
             };
         }
         let resolve = sym!(b"lsl_resolve_byprop\0", Resolve);

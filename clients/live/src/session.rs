@@ -174,7 +174,20 @@ struct Output<'a> {
     windows: Vec<Range<usize>>,
 }
 
-impl Output<'_> {
+impl<'a> Output<'a> {
+    /// Nothing printed yet, to `out` and the sinks.
+    fn new(out: &'a mut dyn Write, sinks: Sinks<'a>, json: bool) -> Self {
+        Output {
+            out,
+            page: sinks.page,
+            lsl: sinks.lsl,
+            json,
+            items: Vec::new(),
+            outcomes: Vec::new(),
+            windows: Vec::new(),
+        }
+    }
+
     fn print(&mut self, key: usize) -> io::Result<()> {
         let (it, o) = (
             &self.items[key],
@@ -312,15 +325,7 @@ fn run_lsl_inner(
         plates: Vec::new(),
     };
     let mut on = Online::new(manifest.clone(), calibration, params, opts.history_s)?;
-    let mut o = Output {
-        out,
-        page: sinks.page,
-        lsl: sinks.lsl,
-        json: opts.json,
-        items: Vec::new(),
-        outcomes: Vec::new(),
-        windows: Vec::new(),
-    };
+    let mut o = Output::new(out, sinks, opts.json);
     if !opts.json {
         write!(
             o.out,
@@ -406,15 +411,7 @@ fn run_inner(
     };
     let daemon = daemon_options(opts, m)?;
     let mut publisher = Publisher::connect(pipeline_of(m.ids), m.ids.subject, &daemon)?;
-    let mut o = Output {
-        out,
-        page: sinks.page,
-        lsl: sinks.lsl,
-        json: opts.json,
-        items: Vec::new(),
-        outcomes: Vec::new(),
-        windows: Vec::new(),
-    };
+    let mut o = Output::new(out, sinks, opts.json);
     if !opts.json {
         write!(
             o.out,
