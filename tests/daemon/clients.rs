@@ -467,12 +467,15 @@ fn a_client_that_does_not_read_loses_only_its_own_results_beyond_its_buffer() {
         publisher.send_copy(t).unwrap();
         notifier.notify().unwrap();
     }
-    // Another client is served meanwhile; once it is answered, all of the above were.
+    // Another client is served meanwhile, beside the one whose buffer is full.
     let mut b = connect(&prefix, 2);
     let t = touchdown(source(2), 0);
     let r = evaluate(&mut b, t);
     assert_numbers_equal_model(&r.to_v1(), &t, &Body::table_1());
-    // The first BUFFER results wait for the reader (any pongs beyond the first among them).
+    drop(b);
+    // Stopping answers whatever was still buffered, so every answer exists before the reader
+    // looks: the first BUFFER results wait for it (any pongs beyond the first among them).
+    let s = daemon.stop().unwrap();
     let mut waiting = Vec::new();
     while let Some(sample) = results.receive().unwrap() {
         waiting.push(*sample.payload());
@@ -484,17 +487,19 @@ fn a_client_that_does_not_read_loses_only_its_own_results_beyond_its_buffer() {
         .map(|r| r.sequence)
         .collect();
     assert_eq!(touchdowns, (0..touchdowns.len() as u64).collect::<Vec<_>>());
-    drop(b);
-    let s = daemon.stop().unwrap();
-    // Every answer (the probes' too) was either read or dropped and counted.
+    // Every answer was either read or dropped and counted: all SENT touchdowns were
+    // answered, and of the probes at least the one whose pong was read; probes sent before
+    // the daemon's subscriber connected never reached it, so at most all of them.
     let read = 1 + waiting.len() as u64;
-    assert_eq!(
-        s.clients.results_dropped,
-        probes + SENT - read,
-        "{:?}",
+    let dropped = s.clients.results_dropped;
+    assert!(
+        (SENT + 1 - read..=probes + SENT - read).contains(&dropped),
+        "dropped {dropped}, probes {probes}, read {read}: {:?}",
         s.clients
     );
-    assert!(s.clients.results_dropped >= SENT - BUFFER as u64);
+    // The daemon answered no more probes than were sent (the other client's handshake too).
+    assert!(dropped + read - SENT <= s.probes, "{s:?}");
+    assert!(dropped >= SENT - BUFFER as u64);
     assert_eq!(s.publish_failures, 0);
 }
 
