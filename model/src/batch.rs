@@ -513,7 +513,10 @@ impl Chunk {
         for v in qdot_plus.iter().chain(&impulse) {
             ok = ok & v.is_finite();
         }
-        ok = ok & cmske.is_finite() & critical_friction.is_finite();
+        ok = ok
+            & kinetic_energy_after.is_finite()
+            & cmske.is_finite()
+            & critical_friction.is_finite();
 
         Chunk {
             qdot_plus,

@@ -252,6 +252,7 @@ fn general(
         constrained_projection: to_qdot * s * phi,
     };
     let finite = report.qdot_plus.iter().all(|x| x.is_finite())
+        && report.kinetic_energy_after.is_finite()
         && report.cmske.is_finite()
         && report.impulse.iter().all(|x| x.is_finite())
         && joint_impulse.iter().all(|x| x.is_finite())

@@ -324,6 +324,7 @@ pub fn evaluate(body: &Body, touchdown: &Touchdown) -> Result<ImpactReport, Touc
         constrained_projection: map.constrained_projection,
     };
     if !(report.qdot_plus.iter().all(|x| x.is_finite())
+        && report.kinetic_energy_after.is_finite()
         && report.cmske.is_finite()
         && report.impulse.iter().all(|x| x.is_finite())
         && report.critical_friction.is_finite())

@@ -399,3 +399,45 @@ fn fully_constrained_velocity_is_absorbed() {
     }
     assert!(worst <= 1e-12, "1 - T_c/T = {worst:e}");
 }
+
+/// A velocity so large that `T` is still finite but `T+` overflows (the after-impact
+/// velocities are larger than the pre-impact ones in some components): `Overflow`, never an
+/// `Ok` report with `T+ = inf`; the batched path says the same.
+#[test]
+fn an_overflowing_kinetic_energy_after_impact_is_an_overflow_error() {
+    let params = footstrike_model::BodyParameters {
+        m_b: 43.11130443494229,
+        m_t: 12.410075721974426,
+        m_s: 1.0,
+        m_f: 0.3,
+        j_t: 0.001,
+        j_s: 0.06337142245347654,
+        j_f: 0.0001,
+        l_t: 0.2,
+        l_s: 0.2,
+        l_f: 0.1,
+        d_t: 0.01,
+        d_s: 0.01,
+        d_f: 0.005,
+    };
+    let body = Body::new(params).unwrap();
+    let td = Touchdown::new(
+        [0.0; 5],
+        [0.0, 0.0, 1.7e154, 0.0, 18.711476941450968],
+        0.683049431571276,
+    );
+    let m = mass_matrix(&body, &td.q);
+    assert!(
+        (td.qdot.dot(&(m * td.qdot)) * 0.5).is_finite(),
+        "T itself is finite"
+    );
+    let e = evaluate(&body, &td);
+    assert!(
+        matches!(e, Err(TouchdownError::Overflow { index: 2, .. })),
+        "{e:?}"
+    );
+    let tds = [td; 4];
+    let mut out = vec![Err(TouchdownError::ZeroKineticEnergy); 4];
+    footstrike_model::evaluate_many(&body, &tds, &mut out);
+    assert!(out.iter().all(|r| *r == e), "{out:?}");
+}
