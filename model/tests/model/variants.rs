@@ -252,15 +252,70 @@ proptest! {
         // The sliding impact is defined for approaching contacts pressed by the impulse.
         prop_assume!(v_minus[1] < 0.0 && need > 1e-6);
         prop_assume!(stick.report.impulse[0] * v_minus[0] <= 0.0);
-        let below = ImpactOptions { friction: Some(need * (1.0 - 1e-12)), ..o };
-        let Ok(slide) = evaluate_with(&body, &td, &below) else { return Ok(()) };
+        // The largest change of qdot+ and the slip velocity from the sticking impact, at a
+        // friction `gap` (relative) below the need.
+        let jump = |gap: f64| {
+            let below = ImpactOptions { friction: Some(need * (1.0 - gap)), ..o };
+            evaluate_with(&body, &td, &below).ok().map(|slide| {
+                let dq = (slide.report.qdot_plus - stick.report.qdot_plus).amax();
+                (dq, slide.slip_velocity.abs())
+            })
+        };
+        let Some((dq, slip)) = jump(1e-12) else { return Ok(()) };
         let scale = td.qdot.amax();
-        for i in 0..5 {
-            let d = (slide.report.qdot_plus[i] - stick.report.qdot_plus[i]).abs();
-            prop_assert!(d < 1e-6 * (1.0 + scale), "qdot+[{i}] jumps by {d}");
+        let small = 1e-6 * (1.0 + scale);
+        if dq < small && slip < small {
+            return Ok(());
         }
-        prop_assert!(slide.slip_velocity.abs() < 1e-6 * (1.0 + scale));
+        // Near a grazing touchdown (`v_n-` tiny beside `v_t-`) sliding barely slows the
+        // approach, the end of compression moves far with the friction, and the map, though
+        // continuous, is steep: the jump must then shrink with the gap, as a continuous
+        // map's does (a real jump stays the same at any gap).
+        let (dq_wide, slip_wide) = jump(1e-9).unwrap_or((0.0, 0.0));
+        prop_assert!(
+            dq < small.max(1e-2 * dq_wide) && slip < small.max(1e-2 * slip_wide),
+            "qdot+ jumps by {dq} (slip {slip}) at a gap of 1e-12, by {dq_wide} (slip \
+             {slip_wide}) at 1e-9: not shrinking with the gap"
+        );
     }
+}
+
+/// A grazing heel-to-toe touchdown (`v_n-` = -0.1 mm/s beside `v_t-` = -2.06 m/s): just
+/// below the friction it needs, the sliding impact ends near the sticking one, and the
+/// closer the friction, the nearer: the steep but continuous case of
+/// `sliding_meets_sticking_at_the_friction_needed`.
+#[test]
+fn a_grazing_touchdown_slides_continuously_into_sticking() {
+    let body = Body::table_1();
+    let td = Touchdown::new(
+        [0.0, 0.0, -0.5898886669033496, -0.4148193421311033, 0.0],
+        [
+            -2.0446208869125617,
+            -0.027498777902813087,
+            0.3555544259619346,
+            0.0,
+            0.0,
+        ],
+        0.6616441486368285,
+    );
+    let stick = evaluate_with(&body, &td, &ImpactOptions::PAPER).unwrap();
+    let need = stick.friction_needed.unwrap();
+    let jumps: Vec<f64> = [1e-9, 1e-12]
+        .iter()
+        .map(|gap| {
+            let o = ImpactOptions {
+                friction: Some(need * (1.0 - gap)),
+                ..ImpactOptions::PAPER
+            };
+            let slide = evaluate_with(&body, &td, &o).unwrap();
+            assert!(slide.slid);
+            (slide.report.qdot_plus - stick.report.qdot_plus).amax()
+        })
+        .collect();
+    // Steep: a relative gap of 1e-12 still moves qdot+ by micro-units...
+    assert!(jumps[1] > 1e-7, "{jumps:?}");
+    // ...and continuous: a thousand times nearer, at least a hundred times smaller.
+    assert!(jumps[1] < 1e-2 * jumps[0], "{jumps:?}");
 }
 
 /// The foot-shank mass matrix is the full leg's with the body and thigh taken away: it is the
