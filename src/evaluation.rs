@@ -189,6 +189,7 @@ pub fn error_message(e: &TouchdownError) -> String {
 }
 
 /// The output fields of a model report (`footstrike eval`'s `"ok"` line).
+#[inline]
 pub fn result_fields(v: &VariantReport) -> ResultFields {
     let r = &v.report;
     ResultFields {

@@ -131,9 +131,14 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, Result<ImpactReport, TouchdownError>),
 {
-    run(path, body, n, &mut touchdown, &mut |i, _: &Touchdown, r| {
-        result(i, r)
-    })
+    run(
+        path,
+        body,
+        n,
+        &mut touchdown,
+        #[inline(always)]
+        |i, _: &Touchdown, r| result(i, r),
+    )
 }
 
 /// [`evaluate_each_with`] on a chosen code path; returns how many reports came from the
@@ -164,7 +169,8 @@ where
         body,
         n,
         &mut touchdown,
-        &mut |i, td: &Touchdown, r| {
+        #[inline(always)]
+        |i, td: &Touchdown, r| {
             result(
                 i,
                 r.and_then(|report| with_paper_report(body, td, options, report)),
@@ -217,11 +223,12 @@ pub fn evaluate_many_with(
 
 /// [`each`] on `path`: AVX2 where asked for and the CPU has it.
 #[inline(always)]
-fn run<T, R>(path: CodePath, body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+fn run<T, R>(path: CodePath, body: &Body, n: usize, touchdown: &mut T, mut result: R) -> usize
 where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
+    let result = &mut result;
     #[cfg(target_arch = "x86_64")]
     if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (just checked).

@@ -107,6 +107,10 @@ pub(crate) fn starts_from_the_paper(options: &ImpactOptions) -> bool {
 /// `report = evaluate(body, touchdown)`: the sticking impulse's friction need
 /// `|Lambda_t / Lambda_n|`, and the paper's result when the floor's friction covers it;
 /// otherwise the sliding impact of the general map.
+///
+/// Inlined (the batch calls it for every touchdown, and only a few fields of the report are
+/// read by most callers); the sliding impact is out of line.
+#[inline]
 pub(crate) fn with_paper_report(
     body: &Body,
     touchdown: &Touchdown,
@@ -127,11 +131,23 @@ pub(crate) fn with_paper_report(
             slip_velocity: 0.0,
         });
     }
+    slides(body, touchdown, options)
+}
+
+/// The sliding impact of [`with_paper_report`]: the general map with the touchdown's friction.
+#[cold]
+#[inline(never)]
+fn slides(
+    body: &Body,
+    touchdown: &Touchdown,
+    options: &ImpactOptions,
+) -> Result<VariantReport, TouchdownError> {
     touchdown.validate()?;
     let (ankle, knee) = options.locked_rows();
     general(body, touchdown, options, ankle, knee)
 }
 
+#[inline]
 fn friction_ratio(impulse: &Vector2<f64>) -> Option<f64> {
     let n = impulse[NORMAL];
     (n > 0.0).then(|| (impulse[TANGENTIAL] / n).abs())

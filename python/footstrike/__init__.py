@@ -154,7 +154,7 @@ def _result(raw: dict[str, Any], single: bool) -> dict[str, Any]:
     """The dict of results from the native columns: arrays of N rows, or scalars (and arrays
     of 5 and 2 values) for a single touchdown."""
     n = raw["rows"]
-    error = np.full(n, None, dtype=object)
+    error = np.empty(n, dtype=object)  # every element None
     for i, message in raw["errors"].items():
         error[i] = message
     status = _STATUS.take(np.logical_not(raw["ok"]).view(np.uint8))
@@ -221,7 +221,10 @@ def evaluate(
     does not exist (``ankle="stiff"``) is a ``ValueError``, an unknown keyword a
     ``TypeError``.
 
-    The rows are evaluated without the GIL, on all cores for large N.
+    The rows are evaluated without the GIL, on all cores for large N. The numeric arrays of
+    the result are views of one buffer (one allocation, with transparent huge pages where the
+    system offers them); keeping any one of them keeps the whole buffer alive (``.copy()`` one
+    to keep only it).
     """
     ankle, knee, leg, restitution, friction = _options("evaluate", options)
     q2, qdot2, s1, single = _rows(q, qdot, strike_index)

@@ -10,9 +10,9 @@ use footstrike_model::{ImpactOptions, Touchdown};
 use footstrike_msgs::json::ResultFields;
 use footstrike_msgs::{ModelOptions, SourceId, TouchdownStateV2};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PySlice};
 
 /// The model options of the rows: the joints and the leg shared by all, the restitution and
 /// the floor friction per row (one value for all, or N).
@@ -231,7 +231,6 @@ impl Columns {
     pub fn into_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let n = self.rows;
-        d.set_item("rows", n)?;
         for ((name, k), values) in WIDTHS.into_iter().zip(self.numbers) {
             if k == 1 {
                 d.set_item(name, PyArray1::from_vec(py, values))?;
@@ -241,13 +240,113 @@ impl Columns {
                 d.set_item(name, m.into_pyarray(py))?;
             }
         }
-        d.set_item("slid", PyArray1::from_vec(py, self.slid))?;
-        d.set_item("ok", PyArray1::from_vec(py, self.ok))?;
-        let errors = PyDict::new(py);
-        for (i, message) in self.errors {
-            errors.set_item(i, message)?;
+        finish_dict(
+            &d,
+            n,
+            PyArray1::from_vec(py, self.slid),
+            PyArray1::from_vec(py, self.ok),
+            self.errors,
+        )?;
+        Ok(d)
+    }
+}
+
+/// Adds the row count, `slid`, `ok` and the messages of the rejected rows to a dict of
+/// result columns.
+fn finish_dict<'py>(
+    d: &Bound<'py, PyDict>,
+    rows: usize,
+    slid: Bound<'py, PyArray1<bool>>,
+    ok: Bound<'py, PyArray1<bool>>,
+    messages: Vec<(usize, String)>,
+) -> PyResult<()> {
+    let py = d.py();
+    d.set_item("rows", rows)?;
+    d.set_item("slid", slid)?;
+    d.set_item("ok", ok)?;
+    let errors = PyDict::new(py);
+    for (i, message) in messages {
+        errors.set_item(i, message)?;
+    }
+    d.set_item("errors", errors)?;
+    Ok(())
+}
+
+/// The result columns in memory numpy allocated: every numeric column a view of one zeroed
+/// `float64` buffer, back to back in the order of [`WIDTHS`], and the two `bool` columns.
+///
+/// One large buffer from numpy's allocator gets transparent huge pages where the kernel
+/// offers them (numpy advises them for arrays of 4 MiB and more), so first writing the
+/// output (17 values a row, 13.6 MB for 100 000 rows) takes a few page faults instead of one
+/// per 4 KiB; with a column per allocation, faulting the fresh pages in took about as long as
+/// evaluating the rows.
+pub struct NumpyColumns<'py> {
+    rows: usize,
+    numbers: Bound<'py, PyArray1<f64>>,
+    slid: Bound<'py, PyArray1<bool>>,
+    ok: Bound<'py, PyArray1<bool>>,
+}
+
+impl<'py> NumpyColumns<'py> {
+    /// `rows` rows, all fields zero (not yet set).
+    pub fn new(py: Python<'py>, rows: usize) -> Self {
+        let width: usize = WIDTHS.iter().map(|w| w.1).sum();
+        NumpyColumns {
+            rows,
+            numbers: PyArray1::zeros(py, rows * width, false),
+            slid: PyArray1::zeros(py, rows, false),
+            ok: PyArray1::zeros(py, rows, false),
         }
-        d.set_item("errors", errors)?;
+    }
+
+    /// All rows, writable, as one [`Rows`] starting at row 0.
+    pub fn rows_mut(&mut self) -> PyResult<Rows<'_>> {
+        let not_contiguous = |e| pyo3::exceptions::PyRuntimeError::new_err(format!("{e}"));
+        // SAFETY: the three arrays were created by `new` and have not been handed to Python
+        // yet: no other reference to their data exists while the returned `Rows` (which
+        // borrows `self` mutably) lives.
+        let (numbers, slid, ok) = unsafe {
+            (
+                self.numbers.as_slice_mut().map_err(not_contiguous)?,
+                self.slid.as_slice_mut().map_err(not_contiguous)?,
+                self.ok.as_slice_mut().map_err(not_contiguous)?,
+            )
+        };
+        let mut columns: [&mut [f64]; 11] = Default::default();
+        let mut rest = numbers;
+        for (c, (_, k)) in WIDTHS.into_iter().enumerate() {
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(self.rows * k);
+            columns[c] = head;
+            rest = tail;
+        }
+        Ok(Rows {
+            start: 0,
+            numbers: columns,
+            slid,
+            ok,
+        })
+    }
+
+    /// The columns as [`Columns::into_py`] gives them, the numeric ones views of the one
+    /// buffer; `errors` are the rejected rows' messages, in row order.
+    pub fn into_py(self, errors: Vec<(usize, String)>) -> PyResult<Bound<'py, PyDict>> {
+        let py = self.numbers.py();
+        let d = PyDict::new(py);
+        let n = self.rows;
+        let mut start = 0;
+        for (name, k) in WIDTHS {
+            let end = start + n * k;
+            let view = self
+                .numbers
+                .get_item(PySlice::new(py, start as isize, end as isize, 1))?;
+            if k == 1 {
+                d.set_item(name, view)?;
+            } else {
+                d.set_item(name, view.call_method1("reshape", ((n, k),))?)?;
+            }
+            start = end;
+        }
+        finish_dict(&d, n, self.slid, self.ok, errors)?;
         Ok(d)
     }
 }
@@ -314,9 +413,9 @@ impl<'a> Rows<'a> {
         out
     }
 
-    /// Sets row `i` (of the whole [`Columns`]) from the fields of an evaluated result, the
-    /// fields of `footstrike eval`'s `"ok"` line.
-    #[inline]
+    /// Sets row `i` (of the whole [`Columns`]), not set before, from the fields of an
+    /// evaluated result, the fields of `footstrike eval`'s `"ok"` line.
+    #[inline(always)]
     pub fn set(&mut self, i: usize, r: &ResultFields) {
         let k = i - self.start;
         let [qp, t, tp, tc, ratio, me, mu, imp, need, joint, slip] = &mut self.numbers;
@@ -329,9 +428,18 @@ impl<'a> Rows<'a> {
         mu[k] = r.critical_friction;
         imp[k * 2..k * 2 + 2].copy_from_slice(&r.impulse);
         need[k] = r.friction_needed.unwrap_or(f64::NAN);
-        joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
-        slip[k] = r.slip_velocity;
-        self.slid[k] = r.slid;
+        // The variants' columns are zero for the paper's model: a row writes them only where
+        // it differs from the zero they start with (bit for bit, so a -0.0 is written), and
+        // their pages stay untouched while no row does.
+        if r.joint_impulse.map(f64::to_bits) != [0; 2] {
+            joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
+        }
+        if r.slip_velocity.to_bits() != 0 {
+            slip[k] = r.slip_velocity;
+        }
+        if r.slid {
+            self.slid[k] = true;
+        }
         self.ok[k] = true;
     }
 

@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use crate::body::PyBody;
-use crate::columns::{Columns, Inputs, RowOptions, Rows};
+use crate::columns::{Inputs, NumpyColumns, RowOptions, Rows};
 
 /// Rows per task of the parallel loop. Fewer than two tasks' worth run on the calling thread:
 /// one evaluation takes about 0.1 us, so a task of 4096 rows (about 0.4 ms) outweighs handing
@@ -20,22 +20,22 @@ const CHUNK: usize = 4096;
 /// Every row of `inputs` through [`evaluate_with`] with `body` and the row's options: the
 /// call `footstrike eval` makes for an input line, its report formatted by the same
 /// [`result_fields`] and its rejection worded by the same [`error_message`], so each row's
-/// numbers and error text are those of `eval`'s output line.
-pub fn evaluate_columns(inputs: &Inputs<'_>, body: &Body) -> Columns {
-    let n = inputs.rows();
-    let mut columns = Columns::new(n);
-    let errors: Vec<(usize, String)> = if n < 2 * CHUNK {
-        fill(&mut columns.rows_mut(), inputs, body)
+/// numbers and error text are those of `eval`'s output line. Fills `rows` (all of them unset
+/// so far) and returns the rejected rows' messages in row order.
+pub fn evaluate_rows(rows: Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
+    let mut errors: Vec<(usize, String)> = if rows.len() < 2 * CHUNK {
+        let mut rows = rows;
+        fill(&mut rows, inputs, body)
     } else {
-        columns
-            .rows_mut()
-            .chunks(CHUNK)
+        rows.chunks(CHUNK)
             .into_par_iter()
             .flat_map_iter(|mut rows| fill(&mut rows, inputs, body))
             .collect()
     };
-    columns.extend_errors(errors);
-    columns
+    if errors.windows(2).any(|w| w[0].0 > w[1].0) {
+        errors.sort_by_key(|e| e.0);
+    }
+    errors
 }
 
 /// Evaluates the rows of one run; returns the messages of the rejected ones. Rows that share
@@ -44,31 +44,42 @@ pub fn evaluate_columns(inputs: &Inputs<'_>, body: &Body) -> Columns {
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
     let (start, len) = (rows.start(), rows.len());
-    let mut put = |i: usize, outcome: Result<VariantReport, TouchdownError>| match outcome {
-        Ok(report) => rows.set(i, &result_fields(&report)),
-        Err(e) => {
-            rows.set_missing(i);
-            errors.push((i, error_message(&e)));
-        }
-    };
     match inputs.shared_impact_options() {
         Some(options) => evaluate_each_with(
             body,
             &options,
             len,
+            #[inline(always)]
             |k| inputs.touchdown(start + k),
-            |k, outcome| put(start + k, outcome),
+            #[inline(always)]
+            |k, outcome| put(rows, &mut errors, start + k, outcome),
         ),
         None => {
             for i in start..start + len {
-                put(
-                    i,
-                    evaluate_with(body, &inputs.touchdown(i), &inputs.impact_options(i)),
-                );
+                let outcome = evaluate_with(body, &inputs.touchdown(i), &inputs.impact_options(i));
+                put(rows, &mut errors, i, outcome);
             }
         }
     }
     errors
+}
+
+/// Row `i` from its outcome: its fields, or NaN and its message in `errors`. Inlined into the
+/// batch's loop, so that only the fields written are computed.
+#[inline(always)]
+fn put(
+    rows: &mut Rows<'_>,
+    errors: &mut Vec<(usize, String)>,
+    i: usize,
+    outcome: Result<VariantReport, TouchdownError>,
+) {
+    match outcome {
+        Ok(report) => rows.set(i, &result_fields(&report)),
+        Err(e) => {
+            rows.set_missing(i);
+            errors.push((i, error_message(&e)));
+        }
+    }
 }
 
 /// Checks that a 2-D input has 5 columns and is C-contiguous; returns its values.
@@ -141,7 +152,7 @@ impl<'py> OptionArgs<'py> {
 }
 
 /// The native `evaluate`: `q`, `qdot` (N x 5 or 1 x 5, float64, C-contiguous), the strike
-/// index (N or 1) and the model options to raw result columns (see [`Columns::into_py`]);
+/// index (N or 1) and the model options to raw result columns (see [`NumpyColumns::into_py`]);
 /// `footstrike.evaluate` shapes them. The GIL is released while the rows are evaluated.
 #[pyfunction]
 #[pyo3(signature = (q, qdot, strike_index, body, ankle, knee, leg, restitution, friction))]
@@ -173,6 +184,8 @@ pub fn evaluate<'py>(
         options.rows()?,
     )
     .map_err(PyValueError::new_err)?;
-    let columns = py.detach(|| evaluate_columns(&inputs, &body));
-    columns.into_py(py)
+    let mut columns = NumpyColumns::new(py, inputs.rows());
+    let rows = columns.rows_mut()?;
+    let errors = py.detach(|| evaluate_rows(rows, &inputs, &body));
+    columns.into_py(errors)
 }
