@@ -334,19 +334,16 @@ fn serve_until_stopped(
     let mut recheck = Recheck::new();
     while !shutdown.requested() {
         let mut ticked = false;
-        let mut by_event = false;
+        let mut fired = Fired::default();
         let outcome = waitset.wait_and_process_once_with_timeout(
             |id| {
                 if id.has_event_from(&wakeups.tick) {
                     ticked = true;
                 }
-                // Whatever woke us, the buffer is drained below.
-                if id.has_event_from(&wakeups.touchdown)
-                    || id.has_event_from(&wakeups.touchdown_v2)
-                    || id.has_event_from(&wakeups.control)
-                {
-                    by_event = true;
-                }
+                // Whatever woke us, the buffers are drained below.
+                fired.v1 |= id.has_event_from(&wakeups.touchdown);
+                fired.v2 |= id.has_event_from(&wakeups.touchdown_v2);
+                fired.control |= id.has_event_from(&wakeups.control);
                 CallbackProgression::Continue
             },
             recheck.cap(Duration::MAX),
@@ -362,13 +359,38 @@ fn serve_until_stopped(
             Ok(_) => {}
             Err(e) => return Err(PortError::Wait(e).into()),
         }
-        let answered = worker.serve_available(shutdown);
-        recheck.record(by_event, answered > 0);
+        let answered = worker.serve_available(shutdown, fired);
+        recheck.record(fired.any(), answered > 0);
         if ticked {
             housekeeping.tick(worker.stats, worker.clients);
         }
     }
     Ok(())
+}
+
+/// Which of the daemon's listeners woke the WaitSet: only their events are consumed (one
+/// `try_wait`, a system call, each). A listener that did not fire has nothing to consume; an
+/// event that arrives after the wait wakes the next one, and its samples are drained either
+/// way.
+#[derive(Debug, Clone, Copy, Default)]
+struct Fired {
+    v1: bool,
+    v2: bool,
+    control: bool,
+}
+
+impl Fired {
+    /// Every listener, for the drain at the stop.
+    const ALL: Fired = Fired {
+        v1: true,
+        v2: true,
+        control: true,
+    };
+
+    /// Whether any listener fired.
+    fn any(self) -> bool {
+        self.v1 || self.v2 || self.control
+    }
 }
 
 /// The work of the housekeeping tick, each part on its own schedule.
@@ -454,7 +476,7 @@ impl Worker<'_> {
     /// and logs the counters since `logged` and the stop. Publishers blocked on a full buffer
     /// may keep refilling it; the bound of four buffers keeps the stop finite.
     fn drain_on_stop(&mut self, logged: &Stats, reason: StopReason) {
-        self.consume_events();
+        self.consume_events(Fired::ALL);
         let answered = self.drain(4 * self.config.touchdown_limits.subscriber_buffer);
         self.stats.dropped = self.ports.slow_subscribers.dropped();
         self.clients.cleanup(Duration::MAX);
@@ -471,18 +493,18 @@ impl Worker<'_> {
         );
     }
 
-    /// Consumes the pending wake-up events, then answers everything available until the buffer
-    /// is empty, and with `spin` > 0 keeps answering a steady stream by busy-polling, or until
-    /// a stop is requested between batches. Returns how many touchdowns it answered.
+    /// Consumes the pending wake-up events of the listeners that `fired`, then answers
+    /// everything available until the buffer is empty, and with `spin` > 0 keeps answering a
+    /// steady stream by busy-polling, or until a stop is requested between batches. Returns how many touchdowns it answered.
     ///
     /// Events are consumed once, before the first receive, never inside the spin: a touchdown
     /// that arrives while spinning leaves its event pending, so the WaitSet wakes at once
     /// and the next pass picks up anything left. Consuming events per touchdown costs two
     /// syscalls on the critical path and makes every client notification a real `sendto`
     /// (docs/performance.md measured 2.9x the bare echo's busy-poll round trip with it).
-    fn serve_available(&mut self, shutdown: &mut Shutdown) -> usize {
+    fn serve_available(&mut self, shutdown: &mut Shutdown, fired: Fired) -> usize {
         let batch = self.config.touchdown_limits.subscriber_buffer.max(1);
-        self.consume_events();
+        self.consume_events(fired);
         let mut answered = 0;
         loop {
             let n = self.drain(batch);
@@ -523,13 +545,16 @@ impl Worker<'_> {
         }
     }
 
-    /// Consumes the pending touchdown wake-up events of both versions without blocking.
-    fn consume_events(&self) {
-        for (version, listener) in [
-            (1, &self.ports.v1.touchdown_listener),
-            (2, &self.ports.v2.touchdown_listener),
-            (2, &self.ports.control_listener),
-        ] {
+    /// Consumes, without blocking, the pending wake-up events of the listeners that `fired`.
+    fn consume_events(&self, fired: Fired) {
+        for (version, listener, _) in [
+            (1, &self.ports.v1.touchdown_listener, fired.v1),
+            (2, &self.ports.v2.touchdown_listener, fired.v2),
+            (2, &self.ports.control_listener, fired.control),
+        ]
+        .into_iter()
+        .filter(|l| l.2)
+        {
             if let Err(e) = listener.try_wait(|_| {}) {
                 tracing::warn!(version, error = ?e, "reading touchdown events failed");
             }
