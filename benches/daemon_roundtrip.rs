@@ -1160,15 +1160,151 @@ fn against(prefix: &str, settings: &Settings) -> BenchResult<()> {
 struct EchoV2 {
     state: Arc<AtomicU8>,
     thread: Option<JoinHandle<Result<u64, String>>>,
+    /// The echo as a process of its own (this binary with `--serve-echo-v2`), told `run`,
+    /// `pause` and `stop` on its standard input, instead of `thread`.
+    process: Option<EchoProcess>,
+}
+
+struct EchoProcess {
+    child: std::process::Child,
+    stdin: std::process::ChildStdin,
+    stdout: std::io::BufReader<std::process::ChildStdout>,
+}
+
+/// The version-2 echo's loop: answers every touchdown under `names` (a pong for a probe) on
+/// the sending client's own result service, opened on its first message, until `state` is
+/// `STOP` (`PAUSE` parks a busy echo). Calls `ready` once its ports exist; returns how many
+/// touchdowns it answered.
+fn echo_v2_serve(
+    names: &ServiceNames,
+    wake: Wake,
+    state: &AtomicU8,
+    ready: impl FnOnce(),
+) -> BenchResult<u64> {
+    use footstrike_msgs::service::{
+        open_event, open_existing_event, open_existing_publish_subscribe, open_publish_subscribe,
+        probe,
+    };
+    use footstrike_msgs::{ImpactResultV2, TouchdownStateV2};
+    let node = node("bench-echo-v2")?;
+    let td = open_publish_subscribe::<TouchdownStateV2>(
+        &node,
+        &names.touchdown_v2,
+        ServiceLimits::TOUCHDOWN,
+    )?;
+    let td_event = open_event(&node, &names.touchdown_v2, ServiceLimits::TOUCHDOWN)?;
+    let subscriber = td
+        .subscriber_builder()
+        .buffer_size(ServiceLimits::TOUCHDOWN.subscriber_buffer)
+        .create()?;
+    let listener = td_event.listener_builder().create()?;
+    let mut clients = std::collections::HashMap::new();
+    ready();
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()?;
+    let _guard = waitset.attach_notification(&listener)?;
+    let _tick = waitset.attach_interval(Duration::from_millis(50))?;
+    let drain_every = echo_drain_every();
+    let mut answered = 0u64;
+    loop {
+        match state.load(Ordering::Relaxed) {
+            RUN => {}
+            PAUSE if wake == Wake::Busy => {
+                std::thread::park_timeout(Duration::from_millis(20));
+                continue;
+            }
+            PAUSE => {}
+            _ => break,
+        }
+        if wake == Wake::Event {
+            waitset.wait_and_process_once(|_| CallbackProgression::Continue)?;
+            listener.try_wait(|_| {})?;
+        }
+        let mut got = false;
+        while let Some(s) = subscriber.receive()? {
+            got = true;
+            let r = if probe::is_probe_v2(&s) {
+                probe::pong_v2(&s, 0)
+            } else {
+                ImpactResultV2 {
+                    status: StatusCode::Ok as u32,
+                    source: s.source,
+                    sequence: s.sequence,
+                    capture_time_ns: s.capture_time_ns,
+                    compute_time_ns: unix_ns(),
+                    body_id: s.body_id,
+                    ..ImpactResultV2::default()
+                }
+            };
+            let client = s.client();
+            drop(s);
+            if let std::collections::hash_map::Entry::Vacant(e) = clients.entry(client) {
+                let name = names.client_impact(client);
+                let limits = ServiceLimits::CLIENT_IMPACT;
+                let im = open_existing_publish_subscribe::<ImpactResultV2>(&node, &name, limits)?;
+                let im_event = open_existing_event(&node, &name, limits)?;
+                let publisher = im
+                    .publisher_builder()
+                    .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                    .create()?;
+                let notifier = im_event.notifier_builder().create()?;
+                e.insert((publisher, notifier, im, im_event));
+            }
+            let (publisher, notifier, _, _) = &clients[&client];
+            publisher.loan_uninit()?.write_payload(r).send()?;
+            notifier.notify()?;
+            answered += 1;
+            if wake == Wake::Busy && answered.is_multiple_of(drain_every) {
+                listener.try_wait(|_| {})?;
+            }
+        }
+        if !got && wake == Wake::Busy {
+            std::hint::spin_loop();
+        }
+    }
+    Ok(answered)
+}
+
+/// `--serve-echo-v2 PREFIX event|busy`: [`echo_v2_serve`] as a process of its own, pinned as
+/// the servers are. Prints `ready` once its ports exist and `answered N` when it stops; reads
+/// `run`, `pause` and `stop` lines on its standard input (its end is a stop).
+fn serve_echo_v2_process(prefix: &str, wake: &str) -> BenchResult<()> {
+    use std::io::{BufRead, Write};
+    let wake = match wake {
+        "event" => Wake::Event,
+        "busy" => Wake::Busy,
+        other => return Err(format!("--serve-echo-v2: not event or busy: {other}").into()),
+    };
+    Pin::pin_self(Pin::from_env().server_cpu())?;
+    let state = Arc::new(AtomicU8::new(RUN));
+    let (commands, main) = (state.clone(), std::thread::current());
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lock().lines() {
+            let next = match line.as_deref().map(str::trim) {
+                Ok("run") => RUN,
+                Ok("pause") => PAUSE,
+                _ => STOP,
+            };
+            commands.store(next, Ordering::Relaxed);
+            main.unpark();
+            if next == STOP {
+                return;
+            }
+        }
+        commands.store(STOP, Ordering::Relaxed);
+        main.unpark();
+    });
+    let answered = echo_v2_serve(&ServiceNames::new(prefix), wake, &state, || {
+        println!("ready");
+        let _ = std::io::stdout().flush();
+    })?;
+    println!("answered {answered}");
+    Ok(())
 }
 
 impl EchoV2 {
     fn start(prefix: &str, wake: Wake) -> BenchResult<Self> {
-        use footstrike_msgs::service::{
-            open_event, open_existing_event, open_existing_publish_subscribe,
-            open_publish_subscribe, probe,
-        };
-        use footstrike_msgs::{ImpactResultV2, TouchdownStateV2};
         let names = ServiceNames::new(prefix);
         let state = Arc::new(AtomicU8::new(RUN));
         let thread_state = state.clone();
@@ -1177,87 +1313,9 @@ impl EchoV2 {
         let thread = std::thread::spawn(move || {
             let run = || -> BenchResult<u64> {
                 Pin::pin_self(cpu)?;
-                let node = node("bench-echo-v2")?;
-                let td = open_publish_subscribe::<TouchdownStateV2>(
-                    &node,
-                    &names.touchdown_v2,
-                    ServiceLimits::TOUCHDOWN,
-                )?;
-                let td_event = open_event(&node, &names.touchdown_v2, ServiceLimits::TOUCHDOWN)?;
-                let subscriber = td
-                    .subscriber_builder()
-                    .buffer_size(ServiceLimits::TOUCHDOWN.subscriber_buffer)
-                    .create()?;
-                let listener = td_event.listener_builder().create()?;
-                let mut clients = std::collections::HashMap::new();
-                let _ = ready_tx.send(Ok(()));
-                let waitset = WaitSetBuilder::new()
-                    .signal_handling_mode(SignalHandlingMode::Disabled)
-                    .create::<Svc>()?;
-                let _guard = waitset.attach_notification(&listener)?;
-                let _tick = waitset.attach_interval(Duration::from_millis(50))?;
-                let drain_every = echo_drain_every();
-                let mut answered = 0u64;
-                loop {
-                    match thread_state.load(Ordering::Relaxed) {
-                        RUN => {}
-                        PAUSE if wake == Wake::Busy => {
-                            std::thread::park_timeout(Duration::from_millis(20));
-                            continue;
-                        }
-                        PAUSE => {}
-                        _ => break,
-                    }
-                    if wake == Wake::Event {
-                        waitset.wait_and_process_once(|_| CallbackProgression::Continue)?;
-                        listener.try_wait(|_| {})?;
-                    }
-                    let mut got = false;
-                    while let Some(s) = subscriber.receive()? {
-                        got = true;
-                        let r = if probe::is_probe_v2(&s) {
-                            probe::pong_v2(&s, 0)
-                        } else {
-                            ImpactResultV2 {
-                                status: StatusCode::Ok as u32,
-                                source: s.source,
-                                sequence: s.sequence,
-                                capture_time_ns: s.capture_time_ns,
-                                compute_time_ns: unix_ns(),
-                                body_id: s.body_id,
-                                ..ImpactResultV2::default()
-                            }
-                        };
-                        let client = s.client();
-                        drop(s);
-                        if let std::collections::hash_map::Entry::Vacant(e) = clients.entry(client)
-                        {
-                            let name = names.client_impact(client);
-                            let limits = ServiceLimits::CLIENT_IMPACT;
-                            let im = open_existing_publish_subscribe::<ImpactResultV2>(
-                                &node, &name, limits,
-                            )?;
-                            let im_event = open_existing_event(&node, &name, limits)?;
-                            let publisher = im
-                                .publisher_builder()
-                                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-                                .create()?;
-                            let notifier = im_event.notifier_builder().create()?;
-                            e.insert((publisher, notifier, im, im_event));
-                        }
-                        let (publisher, notifier, _, _) = &clients[&client];
-                        publisher.loan_uninit()?.write_payload(r).send()?;
-                        notifier.notify()?;
-                        answered += 1;
-                        if wake == Wake::Busy && answered.is_multiple_of(drain_every) {
-                            listener.try_wait(|_| {})?;
-                        }
-                    }
-                    if !got && wake == Wake::Busy {
-                        std::hint::spin_loop();
-                    }
-                }
-                Ok(answered)
+                echo_v2_serve(&names, wake, &thread_state, || {
+                    let _ = ready_tx.send(Ok(()));
+                })
             };
             run().map_err(|e| {
                 let msg = e.to_string();
@@ -1269,10 +1327,43 @@ impl EchoV2 {
             Ok(Ok(())) => Ok(EchoV2 {
                 state,
                 thread: Some(thread),
+                process: None,
             }),
             Ok(Err(e)) => Err(format!("version-2 echo failed to start: {e}").into()),
             Err(_) => Err("version-2 echo did not start".into()),
         }
+    }
+
+    /// The same echo as a process of its own, as the daemon is.
+    fn start_process(prefix: &str, wake: Wake) -> BenchResult<Self> {
+        use std::io::BufRead;
+        use std::process::{Command, Stdio};
+        let mut child = Command::new(std::env::current_exe()?)
+            .args(["--serve-echo-v2", prefix, wake.name()])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()?;
+        let stdin = child.stdin.take().ok_or("echo process: no stdin")?;
+        let mut stdout =
+            std::io::BufReader::new(child.stdout.take().ok_or("echo process: no stdout")?);
+        // The child prints `ready` once its ports exist (its errors go to stderr, and it
+        // exits: an empty line).
+        let mut line = String::new();
+        stdout.read_line(&mut line)?;
+        if line.trim() != "ready" {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(format!("version-2 echo process did not start: {line:?}").into());
+        }
+        Ok(EchoV2 {
+            state: Arc::new(AtomicU8::new(RUN)),
+            thread: None,
+            process: Some(EchoProcess {
+                child,
+                stdin,
+                stdout,
+            }),
+        })
     }
 
     fn set(&self, state: u8) {
@@ -1280,11 +1371,38 @@ impl EchoV2 {
         if let Some(t) = &self.thread {
             t.thread().unpark();
         }
+        if let Some(p) = &self.process {
+            use std::io::Write;
+            let word = match state {
+                RUN => "run",
+                PAUSE => "pause",
+                _ => "stop",
+            };
+            let mut stdin = &p.stdin;
+            let _ = writeln!(stdin, "{word}").and_then(|()| stdin.flush());
+        }
     }
 
     /// Stops the echo; the number of touchdowns it answered.
     fn stop(mut self) -> BenchResult<u64> {
         self.set(STOP);
+        if let Some(EchoProcess {
+            mut child,
+            stdin,
+            mut stdout,
+        }) = self.process.take()
+        {
+            use std::io::BufRead;
+            drop(stdin);
+            let mut line = String::new();
+            stdout.read_line(&mut line)?;
+            let status = child.wait()?;
+            return line
+                .trim()
+                .strip_prefix("answered ")
+                .and_then(|n| n.parse().ok())
+                .ok_or_else(|| format!("version-2 echo process ended {status}: {line:?}").into());
+        }
         let thread = self.thread.take().ok_or("echo already stopped")?;
         Ok(thread
             .join()
@@ -1296,6 +1414,10 @@ impl EchoV2 {
 impl Drop for EchoV2 {
     fn drop(&mut self) {
         self.state.store(STOP, Ordering::Relaxed);
+        if let Some(mut p) = self.process.take() {
+            let _ = p.child.kill();
+            let _ = p.child.wait();
+        }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
@@ -1374,6 +1496,17 @@ impl Fleet {
         let prefix = unique_prefix(&format!("fleet-echo-{}", wake.name()));
         let echo = EchoV2::start(&prefix, wake)?;
         let mut fleet = Self::connect(n, &prefix, window, format!("{n} x echo ({})", wake.name()))?;
+        echo.set(PAUSE);
+        fleet.echo = Some(echo);
+        Ok(fleet)
+    }
+
+    /// As [`Fleet::echo`], the echo a process of its own (as the daemon is).
+    fn echo_process(n: usize, wake: Wake, window: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!("fleet-echo-process-{}", wake.name()));
+        let echo = EchoV2::start_process(&prefix, wake)?;
+        let label = format!("{n} x echo process ({})", wake.name());
+        let mut fleet = Self::connect(n, &prefix, window, label)?;
         echo.set(PAUSE);
         fleet.echo = Some(echo);
         Ok(fleet)
@@ -1580,19 +1713,21 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
         Pin::pin_self(Some(0))?;
     }
     let echo_event = Fleet::echo(n, Wake::Event, settings.window)?;
+    let echo_event_process = Fleet::echo_process(n, Wake::Event, settings.window)?;
     let echo_busy = Fleet::echo(n, Wake::Busy, settings.window)?;
+    let echo_busy_process = Fleet::echo_process(n, Wake::Busy, settings.window)?;
     let daemon = Fleet::daemon(n, 0, settings.window)?;
     let daemon_spin = Fleet::daemon(n, spin, settings.window)?;
     println!();
 
     let mut rows = Vec::new();
     let mut checks: Vec<(String, f64, f64, f64, bool)> = Vec::new();
-    for (wake, echo, matched) in [
-        (Wake::Event, &echo_event, &daemon),
-        (Wake::Busy, &echo_busy, &daemon_spin),
+    for (wake, echo, echo_process, matched) in [
+        (Wake::Event, &echo_event, &echo_event_process, &daemon),
+        (Wake::Busy, &echo_busy, &echo_busy_process, &daemon_spin),
     ] {
         let group = format!("{} round trip", wake.name());
-        let targets: [&dyn Measured; 3] = [echo, &daemon, &daemon_spin];
+        let targets: [&dyn Measured; 4] = [echo, echo_process, &daemon, &daemon_spin];
         let (lat, rounds) = interleaved_latency(&targets, wake, settings)?;
         for (i, (t, l)) in targets.iter().zip(&lat).enumerate() {
             rows.push(Row::Latency {
@@ -1602,26 +1737,35 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
                 base: (i > 0).then(|| (lat[0].p50, paired_ratio(&rounds[i], &rounds[0]))),
             });
         }
-        let m = if std::ptr::eq(matched, &daemon) { 1 } else { 2 };
-        checks.push((
-            format!("{group} p50: {} / {}", matched.label, echo.label),
-            paired_ratio(&rounds[m], &rounds[0]),
-            lat[m].p50 / lat[0].p50,
-            1.3,
-            false,
-        ));
+        let m = if std::ptr::eq(matched, &daemon) { 2 } else { 3 };
+        for (e, against) in [(0, echo), (1, echo_process)] {
+            checks.push((
+                format!("{group} p50: {} / {}", matched.label, against.label),
+                paired_ratio(&rounds[m], &rounds[e]),
+                lat[m].p50 / lat[e].p50,
+                1.3,
+                false,
+            ));
+        }
     }
-    let targets: [&dyn Measured; 4] = [&echo_event, &daemon, &echo_busy, &daemon_spin];
+    let targets: [&dyn Measured; 6] = [
+        &echo_event,
+        &echo_event_process,
+        &daemon,
+        &echo_busy,
+        &echo_busy_process,
+        &daemon_spin,
+    ];
     let (rates, rounds) = interleaved_throughput(&targets, settings)?;
     for (i, (t, r)) in targets.iter().zip(&rates).enumerate() {
-        let base = i / 2 * 2;
+        let base = i / 3 * 3;
         rows.push(Row::Throughput {
             server: t.label(),
             rate: *r,
             base: (i != base).then(|| (rates[base], paired_ratio(&rounds[i], &rounds[base]))),
         });
     }
-    for (d, e) in [(1, 0), (3, 2)] {
+    for (d, e) in [(2, 0), (2, 1), (5, 3), (5, 4)] {
         checks.push((
             format!("pipelined: {} / {}", targets[d].label(), targets[e].label()),
             paired_ratio(&rounds[d], &rounds[e]),
@@ -1633,7 +1777,7 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
     print_rows(&rows);
     println!(
         "latency: pooled over all clients; ratio: p50 (throughput: aggregate rate) over the first \
-         row of its group (pipelined: the echo above it)"
+         row of its group (pipelined: the first echo of its three)"
     );
     println!();
     println!(
@@ -1661,7 +1805,14 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
             .unwrap_or_default()
             .trim()
     );
-    for f in [echo_event, echo_busy, daemon, daemon_spin] {
+    for f in [
+        echo_event,
+        echo_event_process,
+        echo_busy,
+        echo_busy_process,
+        daemon,
+        daemon_spin,
+    ] {
         println!("{}", f.finish()?);
     }
     Ok(())
@@ -1670,6 +1821,15 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
 fn main() -> BenchResult<()> {
     let settings = Settings::from_env();
     let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--serve-echo-v2") {
+        let prefix = args
+            .get(i + 1)
+            .ok_or("--serve-echo-v2 needs a service prefix")?;
+        let wake = args
+            .get(i + 2)
+            .ok_or("--serve-echo-v2 needs event or busy")?;
+        return serve_echo_v2_process(prefix, wake);
+    }
     if let Some(i) = args.iter().position(|a| a == "--against") {
         let prefix = args.get(i + 1).ok_or("--against needs a service prefix")?;
         return against(prefix, &settings);
