@@ -25,14 +25,12 @@
 
 use std::hint::black_box;
 
-use std::time::Duration;
-
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use footstrike::model::{
-    Body, ImpactMap, ImpactOptions, Joint, LegModel, Touchdown, evaluate, evaluate_with,
-    mass_matrix,
+    Body, ImpactMap, ImpactOptions, Joint, LegModel, evaluate, evaluate_with, mass_matrix,
 };
+use footstrike_testkit::bench::{ThreadCpuTime, varied_touchdowns};
 
 /// The variants benchmarked, by name.
 fn variants() -> Vec<(&'static str, ImpactOptions)> {
@@ -71,89 +69,9 @@ fn variants() -> Vec<(&'static str, ImpactOptions)> {
     ]
 }
 
-/// 64 varied, valid touchdowns (deterministic).
-fn touchdowns() -> Vec<Touchdown> {
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..64)
-        .map(|i| {
-            let mut u = |lo: f64, hi: f64| lo + (hi - lo) * next();
-            let beta = u(-0.3, 0.45);
-            let gamma = if i % 4 == 0 { beta } else { u(0.0, 0.45) };
-            let qdot = if i % 2 == 0 {
-                [0.0, -u(0.5, 1.5), 0.0, 0.0, 0.0]
-            } else {
-                [
-                    u(3.0, 5.0),
-                    -u(0.5, 1.5),
-                    u(-3.0, 3.0),
-                    u(-3.0, 3.0),
-                    u(-3.0, 3.0),
-                ]
-            };
-            Touchdown::new([0.0, 0.0, u(-0.3, 0.5), beta, gamma], qdot, u(0.0, 1.0))
-        })
-        .collect()
-}
-
-/// CPU time consumed by the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`).
-struct ThreadCpuTime(WallTime);
-
-#[repr(C)]
-struct Timespec {
-    tv_sec: i64,
-    tv_nsec: i64,
-}
-
-unsafe extern "C" {
-    fn clock_gettime(clock_id: i32, tp: *mut Timespec) -> i32;
-}
-
-const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-
-fn thread_cpu_now() -> Duration {
-    let mut ts = Timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec (64-bit Linux layout); the clock id is
-    // Linux's CLOCK_THREAD_CPUTIME_ID.
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
-}
-
-impl Measurement for ThreadCpuTime {
-    type Intermediate = Duration;
-    type Value = Duration;
-    fn start(&self) -> Duration {
-        thread_cpu_now()
-    }
-    fn end(&self, start: Duration) -> Duration {
-        thread_cpu_now() - start
-    }
-    fn add(&self, a: &Duration, b: &Duration) -> Duration {
-        *a + *b
-    }
-    fn zero(&self) -> Duration {
-        Duration::ZERO
-    }
-    fn to_f64(&self, v: &Duration) -> f64 {
-        v.as_nanos() as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        self.0.formatter()
-    }
-}
-
 fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
     let body = Body::table_1();
-    let tds = touchdowns();
+    let tds = varied_touchdowns(64);
     assert!(tds.iter().all(|td| evaluate(&body, td).is_ok()));
     let mut group = c.benchmark_group(group_name);
 
@@ -217,7 +135,7 @@ fn thread_cpu(c: &mut Criterion<ThreadCpuTime>) {
 criterion_group!(wall_time, wall);
 criterion_group! {
     name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpuTime(WallTime));
+    config = Criterion::default().with_measurement(ThreadCpuTime);
     targets = thread_cpu
 }
 criterion_main!(wall_time, cpu_time);

@@ -8,10 +8,14 @@
 //!   documented QoS numbers, deterministic touchdowns, and [`ports::assert_numbers_equal_model`].
 //! - `readers` (feature `readers`): a reader fails with a located error, never a panic.
 //! - `strategies` (feature `strategies`): proptest strategies of bodies and touchdowns.
+//! - `bench` (feature `bench`): the criterion benches' thread-CPU-time measurement and
+//!   varied touchdowns.
 //!
 //! Nothing here knows where a binary or a data file is: the caller passes the path (e.g.
 //! `env!("CARGO_BIN_EXE_footstrike")`, `env!("CARGO_MANIFEST_DIR")`).
 
+#[cfg(feature = "bench")]
+pub mod bench;
 pub mod daemon;
 pub mod files;
 #[cfg(feature = "ports")]
