@@ -1704,9 +1704,7 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
         "cpus {}; placement {}; loadavg at start {}",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         pin.name(),
-        std::fs::read_to_string("/proc/loadavg")
-            .unwrap_or_default()
-            .trim()
+        loadavg()
     );
     if pin != Pin::None {
         // Only the client threads go to CPU 0 (they inherit the affinity of this thread).
@@ -1721,7 +1719,7 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
     println!();
 
     let mut rows = Vec::new();
-    let mut checks: Vec<(String, f64, f64, f64, bool)> = Vec::new();
+    let mut checks: Vec<Check> = Vec::new();
     for (wake, echo, echo_process, matched) in [
         (Wake::Event, &echo_event, &echo_event_process, &daemon),
         (Wake::Busy, &echo_busy, &echo_busy_process, &daemon_spin),
@@ -1780,31 +1778,8 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
          row of its group (pipelined: the first echo of its three)"
     );
     println!();
-    println!(
-        "targets (same-run ratios: paired = median over rounds of the per-round ratio; pooled):"
-    );
-    for (what, value, pooled, target, higher_is_better) in &checks {
-        let ok = if *higher_is_better {
-            value >= target
-        } else {
-            value <= target
-        };
-        println!(
-            "  {:<80} {:>8.3} {:>8.3}  (target {} {})  {}",
-            what,
-            value,
-            pooled,
-            if *higher_is_better { ">=" } else { "<=" },
-            target,
-            if ok { "met" } else { "MISSED" }
-        );
-    }
-    println!(
-        "loadavg at end {}",
-        std::fs::read_to_string("/proc/loadavg")
-            .unwrap_or_default()
-            .trim()
-    );
+    print_targets(&checks, 80);
+    println!("loadavg at end {}", loadavg());
     for f in [
         echo_event,
         echo_event_process,
@@ -1816,6 +1791,41 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
         println!("{}", f.finish()?);
     }
     Ok(())
+}
+
+/// A same-run target: what, paired ratio, pooled ratio, target, whether higher is better.
+type Check = (String, f64, f64, f64, bool);
+
+/// Prints the targets, each with its paired and pooled ratio and whether it is met; `width`
+/// is the width of the first column.
+fn print_targets(checks: &[Check], width: usize) {
+    println!(
+        "targets (same-run ratios: paired = median over rounds of the per-round ratio; pooled):"
+    );
+    for (what, value, pooled, target, higher_is_better) in checks {
+        let ok = if *higher_is_better {
+            value >= target
+        } else {
+            value <= target
+        };
+        println!(
+            "  {:<width$} {:>8.3} {:>8.3}  (target {} {})  {}",
+            what,
+            value,
+            pooled,
+            if *higher_is_better { ">=" } else { "<=" },
+            target,
+            if ok { "met" } else { "MISSED" }
+        );
+    }
+}
+
+/// `/proc/loadavg`, trimmed (empty where there is none).
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .unwrap_or_default()
+        .trim()
+        .to_string()
 }
 
 fn main() -> BenchResult<()> {
@@ -1847,7 +1857,7 @@ fn main() -> BenchResult<()> {
         return many_clients(n, &settings);
     }
     let spin = spin_us();
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load = loadavg();
     println!(
         "footstrike daemon round trip vs bare iceoryx2 echo: TouchdownState {} B in, ImpactResult {} B out",
         size_of::<TouchdownState>(),
@@ -1867,7 +1877,7 @@ fn main() -> BenchResult<()> {
         "cpus {}; placement {}; loadavg at start {}",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         pin.name(),
-        load.trim()
+        load
     );
     if pin != Pin::None {
         Pin::pin_self(Some(0))?;
@@ -1902,7 +1912,7 @@ fn main() -> BenchResult<()> {
 
     let mut rows = Vec::new();
     // (what, paired ratio, pooled ratio, target, higher is better)
-    let mut checks: Vec<(String, f64, f64, f64, bool)> = Vec::new();
+    let mut checks: Vec<Check> = Vec::new();
     for (wake, echo, model) in [
         (Wake::Busy, &echo_busy, &model_busy),
         (Wake::Event, &echo_event, &model_event),
@@ -2006,31 +2016,8 @@ fn main() -> BenchResult<()> {
         ));
     }
     println!();
-    println!(
-        "targets (same-run ratios: paired = median over rounds of the per-round ratio; pooled):"
-    );
-    for (what, value, pooled, target, higher_is_better) in &checks {
-        let ok = if *higher_is_better {
-            value >= target
-        } else {
-            value <= target
-        };
-        println!(
-            "  {:<66} {:>8.3} {:>8.3}  (target {} {})  {}",
-            what,
-            value,
-            pooled,
-            if *higher_is_better { ">=" } else { "<=" },
-            target,
-            if ok { "met" } else { "MISSED" }
-        );
-    }
-    println!(
-        "loadavg at end {}",
-        std::fs::read_to_string("/proc/loadavg")
-            .unwrap_or_default()
-            .trim()
-    );
+    print_targets(&checks, 66);
+    println!("loadavg at end {}", loadavg());
     for t in [
         echo_busy,
         model_busy,
