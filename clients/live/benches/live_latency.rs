@@ -42,7 +42,7 @@ use footstrike_msgs::service::{
 use footstrike_msgs::{
     Foot, ImpactResultV2, ModelOptions, ServiceNames, StatusCode, TouchdownState, TouchdownStateV2,
 };
-use footstrike_replay::manifest::{Axis, LoadedManifest};
+use footstrike_replay::manifest::LoadedManifest;
 use footstrike_replay::replay::{Options, Outcome, Publisher};
 use footstrike_replay::trial::{Calibration, Trial};
 use footstrike_testkit::{ChildDaemon, unique_prefix};
@@ -83,17 +83,6 @@ fn footstrike_bin() -> BenchResult<PathBuf> {
     Ok(bin)
 }
 
-fn axis_name(a: Axis) -> &'static str {
-    match a {
-        Axis::PlusX => "+X",
-        Axis::MinusX => "-X",
-        Axis::PlusY => "+Y",
-        Axis::MinusY => "-Y",
-        Axis::PlusZ => "+Z",
-        Axis::MinusZ => "-Z",
-    }
-}
-
 struct Played {
     name: String,
     manifest: LoadedManifest,
@@ -105,8 +94,7 @@ struct Played {
 
 fn load(rel: &str) -> BenchResult<Played> {
     let manifest = LoadedManifest::load(&root().join("data/gait").join(rel))?;
-    let (markers, plates) = Trial::read_recording(&manifest)?;
-    let rec = Recording::of(&markers, &plates, axis_name(manifest.manifest.axes.up));
+    let rec = Recording::of_trial(&manifest)?;
     let packets = rec.frames.iter().map(DataFrame::encode).collect();
     Ok(Played {
         name: rel.split('/').next().unwrap_or(rel).to_owned(),

@@ -215,6 +215,18 @@ pub enum Axis {
 }
 
 impl Axis {
+    /// How a manifest (and QTM's parameters) spell it: `+X`, `-X`, ..., `-Z`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::PlusX => "+X",
+            Axis::MinusX => "-X",
+            Axis::PlusY => "+Y",
+            Axis::MinusY => "-Y",
+            Axis::PlusZ => "+Z",
+            Axis::MinusZ => "-Z",
+        }
+    }
+
     /// The unit vector.
     pub fn vector(self) -> [f64; 3] {
         match self {

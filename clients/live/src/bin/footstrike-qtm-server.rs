@@ -15,8 +15,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use footstrike_live::qtm::command::Version;
 use footstrike_live::qtm::server::{Faults, Recording, ServerOptions, serve};
-use footstrike_replay::manifest::{Axis, LoadedManifest};
-use footstrike_replay::trial::Trial;
+use footstrike_replay::manifest::LoadedManifest;
 
 /// Plays a trial's recording (markers and force plates) over the QTM RT protocol, as QTM
 /// plays a file in real time. Frame indices of the fault options count from 0.
@@ -80,21 +79,9 @@ fn vanish(s: &str) -> Result<(String, usize, usize), String> {
     Ok((name, a, b))
 }
 
-fn axis_name(a: Axis) -> &'static str {
-    match a {
-        Axis::PlusX => "+X",
-        Axis::MinusX => "-X",
-        Axis::PlusY => "+Y",
-        Axis::MinusY => "-Y",
-        Axis::PlusZ => "+Z",
-        Axis::MinusZ => "-Z",
-    }
-}
-
 fn run(cli: Cli) -> Result<(), String> {
     let manifest = LoadedManifest::load(&cli.trial).map_err(|e| e.to_string())?;
-    let (markers, plates) = Trial::read_recording(&manifest).map_err(|e| e.to_string())?;
-    let rec = Recording::of(&markers, &plates, axis_name(manifest.manifest.axes.up));
+    let rec = Recording::of_trial(&manifest).map_err(|e| e.to_string())?;
     let max_version = Version::parse(&cli.max_version)
         .ok_or_else(|| format!("--max-version {:?} is not MAJOR.MINOR", cli.max_version))?;
     let opts = ServerOptions {

@@ -21,7 +21,8 @@ use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::time::{Duration, Instant};
 
 use footstrike_mocap::markers::MarkerTrajectories;
-use footstrike_replay::trial::PlateData;
+use footstrike_replay::manifest::LoadedManifest;
+use footstrike_replay::trial::{PlateData, Trial, TrialError};
 
 use crate::qtm::command::{
     Command, Component, FrameRate, VERSION_NOT_SUPPORTED, Version, WELCOME, version_set,
@@ -40,6 +41,17 @@ pub struct Recording {
 }
 
 impl Recording {
+    /// The frames of a trial's recording ([`Trial::read_recording`]), with the manifest's
+    /// up axis as QTM's `AxisUpwards`.
+    pub fn of_trial(manifest: &LoadedManifest) -> Result<Recording, TrialError> {
+        let (markers, plates) = Trial::read_recording(manifest)?;
+        Ok(Recording::of(
+            &markers,
+            &plates,
+            manifest.manifest.axes.up.name(),
+        ))
+    }
+
     /// The frames of a recording (markers as read from the file, gaps not filled; plates in
     /// the lab). `axis_upwards` is what the parameters say is up.
     pub fn of(markers: &MarkerTrajectories, plates: &[PlateData], axis_upwards: &str) -> Recording {

@@ -12,7 +12,7 @@ use footstrike_live::capture::Capture;
 use footstrike_live::qtm::server::{Faults, Recording, ServerOptions, serve};
 use footstrike_live::session::{LiveError, LiveOptions, LiveRun, run};
 use footstrike_msgs::ModelOptions;
-use footstrike_replay::manifest::{Axis, LoadedManifest};
+use footstrike_replay::manifest::LoadedManifest;
 use footstrike_replay::plan::{Item, from_trial};
 use footstrike_replay::replay::Options;
 use footstrike_replay::trial::{Calibration, Trial};
@@ -59,22 +59,10 @@ pub fn daemon(test: &str) -> (ChildDaemon, String) {
     (d, prefix)
 }
 
-fn axis_name(a: Axis) -> &'static str {
-    match a {
-        Axis::PlusX => "+X",
-        Axis::MinusX => "-X",
-        Axis::PlusY => "+Y",
-        Axis::MinusY => "-Y",
-        Axis::PlusZ => "+Z",
-        Axis::MinusZ => "-Z",
-    }
-}
-
 /// A trial's manifest and its recording as QTM frames.
 pub fn recording(rel: &str) -> (LoadedManifest, Recording) {
     let manifest = LoadedManifest::load(&gait(rel)).unwrap();
-    let (markers, plates) = Trial::read_recording(&manifest).unwrap();
-    let rec = Recording::of(&markers, &plates, axis_name(manifest.manifest.axes.up));
+    let rec = Recording::of_trial(&manifest).unwrap();
     (manifest, rec)
 }
 
