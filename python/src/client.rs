@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 use crate::body::PyBody;
 use crate::columns::{Columns, Inputs};
 use crate::errors::raise;
-use crate::evaluate::{OptionArgs, matrix5, vector};
+use crate::evaluate::{OptionArgs, inputs, vector};
 
 /// Why a touchdown has no result when the daemon answered a later one of its source first.
 const LOST: &str = "result lost: the daemon answered a later touchdown first";
@@ -460,13 +460,7 @@ impl PyClient {
             restitution,
             friction,
         };
-        let inputs = Inputs::new(
-            matrix5("q", &q)?,
-            matrix5("qdot", &qdot)?,
-            vector("strike_index", &strike_index)?,
-            options.rows()?,
-        )
-        .map_err(PyValueError::new_err)?;
+        let inputs = inputs(&q, &qdot, &strike_index, &options)?;
         let connection = self.connection(py)?;
         let columns = on_this_thread(py, || connection.evaluate(&inputs, body_id, timeout))
             .map_err(|e| client_error(py, &e))?;

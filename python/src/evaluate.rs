@@ -82,6 +82,23 @@ fn put(
     }
 }
 
+/// The touchdowns of `q`, `qdot` and `strike_index` with the model options `options`, their
+/// shapes checked (a `ValueError` naming the input that does not fit).
+pub fn inputs<'a>(
+    q: &'a PyReadonlyArray2<'_, f64>,
+    qdot: &'a PyReadonlyArray2<'_, f64>,
+    strike_index: &'a PyReadonlyArray1<'_, f64>,
+    options: &'a OptionArgs<'_>,
+) -> PyResult<Inputs<'a>> {
+    Inputs::new(
+        matrix5("q", q)?,
+        matrix5("qdot", qdot)?,
+        vector("strike_index", strike_index)?,
+        options.rows()?,
+    )
+    .map_err(PyValueError::new_err)
+}
+
 /// Checks that a 2-D input has 5 columns and is C-contiguous; returns its values.
 pub fn matrix5<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64]> {
     if a.shape()[1] != 5 {
@@ -177,13 +194,7 @@ pub fn evaluate<'py>(
         restitution,
         friction,
     };
-    let inputs = Inputs::new(
-        matrix5("q", &q)?,
-        matrix5("qdot", &qdot)?,
-        vector("strike_index", &strike_index)?,
-        options.rows()?,
-    )
-    .map_err(PyValueError::new_err)?;
+    let inputs = inputs(&q, &qdot, &strike_index, &options)?;
     let mut columns = NumpyColumns::new(py, inputs.rows());
     let rows = columns.rows_mut()?;
     let errors = py.detach(|| evaluate_rows(rows, &inputs, &body));
