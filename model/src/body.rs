@@ -89,6 +89,46 @@ impl BodyParameters {
         ]
     }
 
+    /// The values in the order of [`BodyParameters::named_values`].
+    pub fn values(&self) -> [f64; 13] {
+        self.named_values().map(|(_, v)| v)
+    }
+
+    /// The parameters from their values in the order of [`BodyParameters::named_values`]
+    /// (not validated: [`BodyParameters::validate`] checks them).
+    pub fn from_values(v: [f64; 13]) -> Self {
+        let [
+            m_b,
+            m_t,
+            m_s,
+            m_f,
+            j_t,
+            j_s,
+            j_f,
+            l_t,
+            l_s,
+            l_f,
+            d_t,
+            d_s,
+            d_f,
+        ] = v;
+        BodyParameters {
+            m_b,
+            m_t,
+            m_s,
+            m_f,
+            j_t,
+            j_s,
+            j_f,
+            l_t,
+            l_s,
+            l_f,
+            d_t,
+            d_s,
+            d_f,
+        }
+    }
+
     /// Checks that the parameters describe a physical body: every value finite and strictly
     /// positive, and every centre of mass strictly inside its segment (`0 < d < l`).
     ///

@@ -86,17 +86,13 @@ pub struct ControlRequest {
 impl ControlRequest {
     /// A registration of `params` under `body_id` for `client`.
     pub fn register_body(client: u32, body_id: u32, nonce: u64, params: &BodyParameters) -> Self {
-        let mut values = [0.0; 13];
-        for (v, (_, p)) in values.iter_mut().zip(params.named_values()) {
-            *v = p;
-        }
         ControlRequest {
             version: SCHEMA_VERSION_V2,
             kind: ControlKind::RegisterBody as u32,
             client,
             body_id,
             nonce,
-            params: values,
+            params: params.values(),
         }
     }
 
@@ -124,36 +120,7 @@ impl ControlRequest {
 
     /// The parameters as a [`BodyParameters`] (not validated: `Body::new` checks them).
     pub fn body_parameters(&self) -> BodyParameters {
-        let [
-            m_b,
-            m_t,
-            m_s,
-            m_f,
-            j_t,
-            j_s,
-            j_f,
-            l_t,
-            l_s,
-            l_f,
-            d_t,
-            d_s,
-            d_f,
-        ] = self.params;
-        BodyParameters {
-            m_b,
-            m_t,
-            m_s,
-            m_f,
-            j_t,
-            j_s,
-            j_f,
-            l_t,
-            l_s,
-            l_f,
-            d_t,
-            d_s,
-            d_f,
-        }
+        BodyParameters::from_values(self.params)
     }
 }
 
