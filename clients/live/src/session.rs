@@ -209,6 +209,22 @@ impl<'a> Output<'a> {
         self.out.flush()
     }
 
+    /// Hands the touchdowns, their windows and outcomes (an error for any still without
+    /// one) to `run`, and prints the table's summary (not in JSON mode).
+    fn finish(self, run: &mut LiveRun) -> io::Result<()> {
+        run.items = self.items;
+        run.windows = self.windows;
+        run.outcomes = self
+            .outcomes
+            .into_iter()
+            .map(|x| x.unwrap_or_else(|| Outcome::Error("no outcome".into())))
+            .collect();
+        if !self.json {
+            write!(self.out, "{}", summary(&run.items, &run.outcomes))?;
+        }
+        Ok(())
+    }
+
     fn record(&mut self, done: Vec<(usize, Outcome)>) -> io::Result<()> {
         for (k, o) in done {
             self.outcomes[k] = Some(o);
@@ -380,16 +396,7 @@ fn run_lsl_inner(
         stopped: true,
         ..LiveRun::default()
     };
-    run.items = o.items;
-    run.windows = o.windows;
-    run.outcomes = o
-        .outcomes
-        .into_iter()
-        .map(|x| x.unwrap_or_else(|| Outcome::Error("no outcome".into())))
-        .collect();
-    if !opts.json {
-        write!(o.out, "{}", summary(&run.items, &run.outcomes))?;
-    }
+    o.finish(&mut run)?;
     Ok(run)
 }
 
@@ -523,16 +530,7 @@ fn run_inner(
         run.missing_frames = on.capture().missing_frames;
     }
     run.reconnects = connections.saturating_sub(1);
-    run.items = o.items;
-    run.windows = o.windows;
-    run.outcomes = o
-        .outcomes
-        .into_iter()
-        .map(|x| x.unwrap_or_else(|| Outcome::Error("no outcome".into())))
-        .collect();
-    if !opts.json {
-        write!(o.out, "{}", summary(&run.items, &run.outcomes))?;
-    }
+    o.finish(&mut run)?;
     if !run.stopped {
         run.gave_up = Some(
             LiveError::Gone {
