@@ -126,23 +126,7 @@ def main() -> None:
 
     procs: list[subprocess.Popen] = []
     try:
-        daemon = subprocess.Popen(
-            [cfg["footstrike"], "serve", "--prefix", cfg["prefix"]],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        procs.append(daemon)
-        ready = threading.Event()
-
-        def watch() -> None:
-            for line in daemon.stderr:
-                if "ready" in line:
-                    ready.set()
-
-        threading.Thread(target=watch, daemon=True).start()
-        if not ready.wait(60):
-            raise SystemExit("the daemon did not become ready")
+        start_daemon(cfg, procs)
         server = subprocess.Popen(
             # At the recorded timing (5.1 s): the outlet is still there to describe itself.
             [cfg["server"], cfg["trial"], "--listen", "127.0.0.1:0"],

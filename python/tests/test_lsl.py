@@ -56,6 +56,23 @@ def can_unshare() -> bool:
     return subprocess.run(["unshare", "--net", "true"], capture_output=True).returncode == 0
 
 
+def run_peer(args: dict, env: dict) -> dict:
+    """Runs ``lsl_peer.py`` with ``args`` in a network namespace of its own and returns what
+    it reports, after checking that the namespace had the loopback interface only."""
+    run = subprocess.run(
+        ["unshare", "--net", sys.executable, str(PEER), json.dumps(args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(run.stdout)
+    links = [l for l in got["links"].splitlines() if l.strip()]
+    assert len(links) == 1 and ": lo:" in links[0], links
+    return got
+
+
 def test_the_lsl_outlet_is_read_by_liblsl(tmp_path, footstrike_bin, qtm_server_bin, live_bin):
     if not can_unshare():
         if os.environ.get("CI"):
@@ -73,18 +90,7 @@ def test_the_lsl_outlet_is_read_by_liblsl(tmp_path, footstrike_bin, qtm_server_b
         "prefix": unique_prefix("lsl-daemon"),
         "name": name,
     }
-    run = subprocess.run(
-        ["unshare", "--net", sys.executable, str(PEER), json.dumps(args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
-    assert run.returncode == 0, run.stderr[-3000:]
-    got = json.loads(run.stdout)
-    # Only the loopback interface in the namespace.
-    links = [l for l in got["links"].splitlines() if l.strip()]
-    assert len(links) == 1 and ": lo:" in links[0], links
+    got = run_peer(args, env)
     assert got["live_rc"] == 0, got["live_stderr"]
     assert (got["name"], got["stype"], got["n_channels"], got["sfreq"]) == (name, "Markers", 9, 0.0)
     assert got["channels"] == [
@@ -131,17 +137,7 @@ def test_the_lsl_inlet_reads_markers_from_liblsl(tmp_path, footstrike_bin, qtm_s
         "prefix": unique_prefix("lsl-in-daemon"),
         "name": unique_prefix("lsl-in"),
     }
-    run = subprocess.run(
-        ["unshare", "--net", sys.executable, str(PEER), json.dumps(args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
-    assert run.returncode == 0, run.stderr[-3000:]
-    got = json.loads(run.stdout)
-    links = [l for l in got["links"].splitlines() if l.strip()]
-    assert len(links) == 1 and ": lo:" in links[0], links
+    got = run_peer(args, env)
     assert got["qtm_rc"] == 0, got["qtm_stderr"]
     assert got["lsl_rc"] == 0, got["lsl_stderr"]
     qtm, lsl = got["qtm"], got["lsl"]
