@@ -16,35 +16,12 @@
 //! under which some touchdowns slide) and for those that go through `evaluate_with` one by one
 //! (locked joints, restitution, the foot-shank leg, invalid options).
 
+use crate::util::Rng;
 use footstrike_model::{
     Body, BodyParameters, CodePath, ImpactOptions, ImpactReport, Joint, LegModel, Touchdown,
     TouchdownError, VariantReport, evaluate, evaluate_each, evaluate_each_via,
     evaluate_each_with_via, evaluate_many, evaluate_many_with, evaluate_with,
 };
-
-/// xorshift64: deterministic, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn bits(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn unit(&mut self) -> f64 {
-        (self.bits() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.bits() % n
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-}
 
 /// Table 1, or a random valid body (the test kit's ranges, centres of mass within 2-98 %).
 fn body(rng: &mut Rng, k: usize) -> Body {

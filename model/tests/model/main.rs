@@ -11,4 +11,5 @@ mod impact_invariants;
 mod mass_matrix_derivation;
 mod paper_claims;
 mod trig;
+mod util;
 mod variants;

@@ -15,6 +15,7 @@
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use std::hint::black_box;
 
+use crate::util::Rng;
 use footstrike_model::CodePath;
 use footstrike_model::trig::{sin_cos, sin_cos_lanes_via};
 
@@ -23,21 +24,6 @@ fn reference(x: f64) -> (f64, f64) {
     let sin: fn(f64) -> f64 = black_box(f64::sin);
     let cos: fn(f64) -> f64 = black_box(f64::cos);
     (sin(x), cos(x))
-}
-
-/// xorshift64: deterministic, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn bits(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.bits() >> 11) as f64 / (1u64 << 53) as f64)
-    }
 }
 
 /// `x` and its `k` neighbours on either side (in units of the last place).
