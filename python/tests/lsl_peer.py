@@ -16,28 +16,12 @@ name (and, for ``inlet``, the markers file).
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import threading
 import time
 
-
-def read_trc(path: str) -> tuple[list[str], list[float], list[list[float]], str]:
-    """Marker names, frame times, each frame's coordinates (NaN where empty) and the unit."""
-    lines = open(path).read().splitlines()
-    header = dict(zip(lines[1].split("\t"), lines[2].split("\t")))
-    names = [n for n in lines[3].split("\t")[2:] if n.strip()]
-    times, frames = [], []
-    for line in lines[5:]:
-        cells = line.split("\t")
-        if len(cells) < 2 or not cells[0].strip():
-            continue
-        times.append(float(cells[1]))
-        cells = cells[2 : 2 + 3 * len(names)]
-        cells += [""] * (3 * len(names) - len(cells))
-        frames.append([float(c) if c.strip() else math.nan for c in cells])
-    return names, times, frames, header["Units"].strip()
+from trc import read_trc
 
 
 def start_daemon(cfg: dict, procs: list) -> None:

@@ -21,24 +21,10 @@ if os.environ.get("CI"):
 else:
     qtm_rt = pytest.importorskip("qtm_rt")
 
+from trc import read_trc  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[2]
 TRIAL = REPO / "data/gait/opensim-rajagopal-running/run4.toml"
-
-
-def read_trc(path: Path) -> tuple[list[str], list[float], list[list[tuple[float, float, float]]], str]:
-    """Marker names, frame times, positions per frame (file units) and the unit."""
-    lines = path.read_text().splitlines()
-    header = dict(zip(lines[1].split("\t"), lines[2].split("\t")))
-    names = [n for n in lines[3].split("\t")[2:] if n.strip()]
-    times, frames = [], []
-    for line in lines[5:]:
-        cells = line.split("\t")
-        if len(cells) < 2 or not cells[0].strip():
-            continue
-        times.append(float(cells[1]))
-        values = [float(c) if c.strip() else math.nan for c in cells[2 : 2 + 3 * len(names)]]
-        frames.append([tuple(values[3 * i : 3 * i + 3]) for i in range(len(names))])
-    return names, times, frames, header["Units"].strip()
 
 
 def read_mot(path: Path) -> dict[str, list[float]]:
@@ -134,7 +120,8 @@ def test_qtm_rt_reads_parameters_and_frames_equal_to_the_files(server: Server) -
         assert number == i + 1
         assert abs(timestamp - times[i] * 1e6) <= 1.0
         assert len(markers) == len(names)
-        for got, want in zip(markers, trc[i]):
+        for k, got in enumerate(markers):
+            want = trc[i][3 * k : 3 * k + 3]
             for g, w in zip((got.x, got.y, got.z), want):
                 if math.isnan(w):
                     assert math.isnan(g)
