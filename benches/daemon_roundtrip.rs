@@ -30,9 +30,13 @@
 //! `--clients N` (or `FOOTSTRIKE_BENCH_CLIENTS=N`) runs instead N client threads at once, each
 //! with its own node and `footstrike-client` client (so its own result service
 //! `<prefix>/v2/impact/<id>`), against the daemon (no spin, and spinning) and against a bare
-//! version-2 echo (busy or event-woken) that answers each client on its own service. Latency
-//! rows pool the round trips of all clients; pipelined rows give the aggregate rate (every
-//! client's messages over the wall time from the first start to the last result).
+//! version-2 echo (busy or event-woken) that answers each client on its own service: a thread
+//! and a process of its own that release each sample at once, and a process that takes the
+//! samples in the daemon's fair rounds (`rounds`: it holds each until the round ends, so a
+//! client answered early cannot be served again before the others). Latency rows pool the
+//! round trips of all clients, and a table gives the spread of the clients' own p50s;
+//! pipelined rows give the aggregate rate (every client's messages over the wall time from the
+//! first start to the last result).
 //!
 //! Only same-run ratios count: on the 2-core VM the absolute figures follow the machine's load.
 
@@ -935,6 +939,11 @@ trait Measured {
     fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>>;
     /// Pipelined messages per second.
     fn throughput(&self, block: &Settings) -> BenchResult<f64>;
+    /// With several clients: each client's median round trip (us) in `wake` mode so far, in
+    /// ascending order (empty for one client).
+    fn client_p50s(&self, _wake: Wake) -> Vec<f64> {
+        Vec::new()
+    }
 }
 
 impl Measured for Target {
@@ -1171,13 +1180,36 @@ struct EchoProcess {
     stdout: std::io::BufReader<std::process::ChildStdout>,
 }
 
+/// How a version-2 echo takes the touchdowns of several clients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Serving {
+    /// Releases each sample at once: iceoryx2's `receive` takes from the first publisher
+    /// connection with data, so a client that sends again at once is served again before the
+    /// others.
+    Plain,
+    /// In the daemon's fair rounds: holds each sample until every connection with data is at
+    /// the borrow limit or none has data, then releases them all, so that each client gets at
+    /// most that many (2) answers per round.
+    Rounds,
+}
+
+impl Serving {
+    fn name(self) -> &'static str {
+        match self {
+            Serving::Plain => "plain",
+            Serving::Rounds => "rounds",
+        }
+    }
+}
+
 /// The version-2 echo's loop: answers every touchdown under `names` (a pong for a probe) on
 /// the sending client's own result service, opened on its first message, until `state` is
-/// `STOP` (`PAUSE` parks a busy echo). Calls `ready` once its ports exist; returns how many
-/// touchdowns it answered.
+/// `STOP` (`PAUSE` parks a busy echo), taking them as `serving` says. Calls `ready` once its
+/// ports exist; returns how many touchdowns it answered.
 fn echo_v2_serve(
     names: &ServiceNames,
     wake: Wake,
+    serving: Serving,
     state: &AtomicU8,
     ready: impl FnOnce(),
 ) -> BenchResult<u64> {
@@ -1222,7 +1254,20 @@ fn echo_v2_serve(
             listener.try_wait(|_| {})?;
         }
         let mut got = false;
-        while let Some(s) = subscriber.receive()? {
+        let mut held = Vec::new();
+        loop {
+            let s = match subscriber.receive() {
+                Ok(Some(s)) => s,
+                Ok(None) | Err(iceoryx2::port::ReceiveError::ExceedsMaxBorrows)
+                    if !held.is_empty() =>
+                {
+                    // The end of a round: release its samples, and go on.
+                    held.clear();
+                    continue;
+                }
+                Ok(None) => break,
+                Err(e) => return Err(e.into()),
+            };
             got = true;
             let r = if probe::is_probe_v2(&s) {
                 probe::pong_v2(&s, 0)
@@ -1238,7 +1283,10 @@ fn echo_v2_serve(
                 }
             };
             let client = s.client();
-            drop(s);
+            match serving {
+                Serving::Plain => drop(s),
+                Serving::Rounds => held.push(s),
+            }
             if let std::collections::hash_map::Entry::Vacant(e) = clients.entry(client) {
                 let name = names.client_impact(client);
                 let limits = ServiceLimits::CLIENT_IMPACT;
@@ -1266,15 +1314,20 @@ fn echo_v2_serve(
     Ok(answered)
 }
 
-/// `--serve-echo-v2 PREFIX event|busy`: [`echo_v2_serve`] as a process of its own, pinned as
-/// the servers are. Prints `ready` once its ports exist and `answered N` when it stops; reads
+/// `--serve-echo-v2 PREFIX event|busy plain|rounds`: [`echo_v2_serve`] as a process of its
+/// own, pinned as the servers are. Prints `ready` once its ports exist and `answered N` when it stops; reads
 /// `run`, `pause` and `stop` lines on its standard input (its end is a stop).
-fn serve_echo_v2_process(prefix: &str, wake: &str) -> BenchResult<()> {
+fn serve_echo_v2_process(prefix: &str, wake: &str, serving: &str) -> BenchResult<()> {
     use std::io::{BufRead, Write};
     let wake = match wake {
         "event" => Wake::Event,
         "busy" => Wake::Busy,
         other => return Err(format!("--serve-echo-v2: not event or busy: {other}").into()),
+    };
+    let serving = match serving {
+        "plain" => Serving::Plain,
+        "rounds" => Serving::Rounds,
+        other => return Err(format!("--serve-echo-v2: not plain or rounds: {other}").into()),
     };
     Pin::pin_self(Pin::from_env().server_cpu())?;
     let state = Arc::new(AtomicU8::new(RUN));
@@ -1295,7 +1348,7 @@ fn serve_echo_v2_process(prefix: &str, wake: &str) -> BenchResult<()> {
         commands.store(STOP, Ordering::Relaxed);
         main.unpark();
     });
-    let answered = echo_v2_serve(&ServiceNames::new(prefix), wake, &state, || {
+    let answered = echo_v2_serve(&ServiceNames::new(prefix), wake, serving, &state, || {
         println!("ready");
         let _ = std::io::stdout().flush();
     })?;
@@ -1313,7 +1366,7 @@ impl EchoV2 {
         let thread = std::thread::spawn(move || {
             let run = || -> BenchResult<u64> {
                 Pin::pin_self(cpu)?;
-                echo_v2_serve(&names, wake, &thread_state, || {
+                echo_v2_serve(&names, wake, Serving::Plain, &thread_state, || {
                     let _ = ready_tx.send(Ok(()));
                 })
             };
@@ -1334,12 +1387,12 @@ impl EchoV2 {
         }
     }
 
-    /// The same echo as a process of its own, as the daemon is.
-    fn start_process(prefix: &str, wake: Wake) -> BenchResult<Self> {
+    /// The same echo as a process of its own, as the daemon is, serving as `serving` says.
+    fn start_process(prefix: &str, wake: Wake, serving: Serving) -> BenchResult<Self> {
         use std::io::BufRead;
         use std::process::{Command, Stdio};
         let mut child = Command::new(std::env::current_exe()?)
-            .args(["--serve-echo-v2", prefix, wake.name()])
+            .args(["--serve-echo-v2", prefix, wake.name(), serving.name()])
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .spawn()?;
@@ -1475,7 +1528,8 @@ enum Job {
 
 /// What a [`Fleet`] worker measured.
 enum Done {
-    Latency(Vec<u64>),
+    /// The worker's index and its round trips (ns).
+    Latency(usize, Vec<u64>),
     /// Messages, when this client started (after the barrier) and when it had all results.
     Throughput(u64, Instant, Instant),
 }
@@ -1489,6 +1543,8 @@ struct Fleet {
     jobs: Vec<mpsc::Sender<Job>>,
     done: mpsc::Receiver<Result<Done, String>>,
     workers: Vec<JoinHandle<Result<(u64, u64), String>>>,
+    /// Each client's round trips so far (ns), by the wake mode's name.
+    per_client: std::cell::RefCell<std::collections::HashMap<&'static str, Vec<Vec<u64>>>>,
 }
 
 impl Fleet {
@@ -1501,11 +1557,19 @@ impl Fleet {
         Ok(fleet)
     }
 
-    /// As [`Fleet::echo`], the echo a process of its own (as the daemon is).
-    fn echo_process(n: usize, wake: Wake, window: u64) -> BenchResult<Self> {
-        let prefix = unique_prefix(&format!("fleet-echo-process-{}", wake.name()));
-        let echo = EchoV2::start_process(&prefix, wake)?;
-        let label = format!("{n} x echo process ({})", wake.name());
+    /// As [`Fleet::echo`], the echo a process of its own (as the daemon is), serving as
+    /// `serving` says.
+    fn echo_process(n: usize, wake: Wake, serving: Serving, window: u64) -> BenchResult<Self> {
+        let prefix = unique_prefix(&format!(
+            "fleet-echo-process-{}-{}",
+            wake.name(),
+            serving.name()
+        ));
+        let echo = EchoV2::start_process(&prefix, wake, serving)?;
+        let label = match serving {
+            Serving::Plain => format!("{n} x echo process ({})", wake.name()),
+            Serving::Rounds => format!("{n} x echo process, rounds ({})", wake.name()),
+        };
         let mut fleet = Self::connect(n, &prefix, window, label)?;
         echo.set(PAUSE);
         fleet.echo = Some(echo);
@@ -1533,7 +1597,7 @@ impl Fleet {
         let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
         let mut jobs = Vec::new();
         let mut workers = Vec::new();
-        for _ in 0..n {
+        for index in 0..n {
             let (job_tx, job_rx) = mpsc::channel::<Job>();
             jobs.push(job_tx);
             let (prefix, barrier, done_tx, ready_tx) = (
@@ -1561,9 +1625,8 @@ impl Fleet {
                     barrier.wait();
                     let t0 = Instant::now();
                     let out = match job {
-                        Job::Latency(wake, block) => {
-                            lib_latency(&mut client, wake, &block).map(Done::Latency)
-                        }
+                        Job::Latency(wake, block) => lib_latency(&mut client, wake, &block)
+                            .map(|ns| Done::Latency(index, ns)),
                         Job::Throughput(block) => {
                             let target = LibTarget::throughput_of(&mut client, &block);
                             target.map(|_| {
@@ -1589,6 +1652,7 @@ impl Fleet {
             jobs,
             done,
             workers,
+            per_client: Default::default(),
         })
     }
 
@@ -1656,7 +1720,13 @@ impl Measured for Fleet {
     fn latency(&self, wake: Wake, block: &Settings) -> BenchResult<Vec<u64>> {
         let mut pooled = Vec::new();
         for d in self.run(Job::Latency(wake, *block))? {
-            if let Done::Latency(ns) = d {
+            if let Done::Latency(index, ns) = d {
+                let mut per_client = self.per_client.borrow_mut();
+                let clients = per_client.entry(wake.name()).or_default();
+                if clients.len() <= index {
+                    clients.resize_with(index + 1, Vec::new);
+                }
+                clients[index].extend_from_slice(&ns);
                 pooled.extend(ns);
             }
         }
@@ -1677,6 +1747,19 @@ impl Measured for Fleet {
         }
         let wall = last.zip(first).ok_or("no client measured")?;
         Ok(msgs as f64 / (wall.0 - wall.1).as_secs_f64())
+    }
+
+    fn client_p50s(&self, wake: Wake) -> Vec<f64> {
+        let per_client = self.per_client.borrow();
+        let mut p50s: Vec<f64> = per_client
+            .get(wake.name())
+            .into_iter()
+            .flatten()
+            .filter(|ns| !ns.is_empty())
+            .map(|ns| Latency::of(ns.clone()).p50)
+            .collect();
+        p50s.sort_by(f64::total_cmp);
+        p50s
     }
 }
 
@@ -1711,21 +1794,32 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
         Pin::pin_self(Some(0))?;
     }
     let echo_event = Fleet::echo(n, Wake::Event, settings.window)?;
-    let echo_event_process = Fleet::echo_process(n, Wake::Event, settings.window)?;
+    let echo_event_process = Fleet::echo_process(n, Wake::Event, Serving::Plain, settings.window)?;
+    let echo_event_rounds = Fleet::echo_process(n, Wake::Event, Serving::Rounds, settings.window)?;
     let echo_busy = Fleet::echo(n, Wake::Busy, settings.window)?;
-    let echo_busy_process = Fleet::echo_process(n, Wake::Busy, settings.window)?;
+    let echo_busy_process = Fleet::echo_process(n, Wake::Busy, Serving::Plain, settings.window)?;
+    let echo_busy_rounds = Fleet::echo_process(n, Wake::Busy, Serving::Rounds, settings.window)?;
     let daemon = Fleet::daemon(n, 0, settings.window)?;
     let daemon_spin = Fleet::daemon(n, spin, settings.window)?;
     println!();
 
     let mut rows = Vec::new();
     let mut checks: Vec<Check> = Vec::new();
-    for (wake, echo, echo_process, matched) in [
-        (Wake::Event, &echo_event, &echo_event_process, &daemon),
-        (Wake::Busy, &echo_busy, &echo_busy_process, &daemon_spin),
+    let mut spreads = Vec::new();
+    for (wake, echoes, matched) in [
+        (
+            Wake::Event,
+            [&echo_event, &echo_event_process, &echo_event_rounds],
+            &daemon,
+        ),
+        (
+            Wake::Busy,
+            [&echo_busy, &echo_busy_process, &echo_busy_rounds],
+            &daemon_spin,
+        ),
     ] {
         let group = format!("{} round trip", wake.name());
-        let targets: [&dyn Measured; 4] = [echo, echo_process, &daemon, &daemon_spin];
+        let targets: [&dyn Measured; 5] = [echoes[0], echoes[1], echoes[2], &daemon, &daemon_spin];
         let (lat, rounds) = interleaved_latency(&targets, wake, settings)?;
         for (i, (t, l)) in targets.iter().zip(&lat).enumerate() {
             rows.push(Row::Latency {
@@ -1734,9 +1828,10 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
                 lat: *l,
                 base: (i > 0).then(|| (lat[0].p50, paired_ratio(&rounds[i], &rounds[0]))),
             });
+            spreads.push((group.clone(), t.label(), t.client_p50s(wake)));
         }
-        let m = if std::ptr::eq(matched, &daemon) { 2 } else { 3 };
-        for (e, against) in [(0, echo), (1, echo_process)] {
+        let m = if std::ptr::eq(matched, &daemon) { 3 } else { 4 };
+        for (e, against) in echoes.iter().enumerate() {
             checks.push((
                 format!("{group} p50: {} / {}", matched.label, against.label),
                 paired_ratio(&rounds[m], &rounds[e]),
@@ -1746,24 +1841,26 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
             ));
         }
     }
-    let targets: [&dyn Measured; 6] = [
+    let targets: [&dyn Measured; 8] = [
         &echo_event,
         &echo_event_process,
+        &echo_event_rounds,
         &daemon,
         &echo_busy,
         &echo_busy_process,
+        &echo_busy_rounds,
         &daemon_spin,
     ];
     let (rates, rounds) = interleaved_throughput(&targets, settings)?;
     for (i, (t, r)) in targets.iter().zip(&rates).enumerate() {
-        let base = i / 3 * 3;
+        let base = i / 4 * 4;
         rows.push(Row::Throughput {
             server: t.label(),
             rate: *r,
             base: (i != base).then(|| (rates[base], paired_ratio(&rounds[i], &rounds[base]))),
         });
     }
-    for (d, e) in [(2, 0), (2, 1), (5, 3), (5, 4)] {
+    for (d, e) in [(3, 0), (3, 1), (3, 2), (7, 4), (7, 5), (7, 6)] {
         checks.push((
             format!("pipelined: {} / {}", targets[d].label(), targets[e].label()),
             paired_ratio(&rounds[d], &rounds[e]),
@@ -1775,22 +1872,42 @@ fn many_clients(n: usize, settings: &Settings) -> BenchResult<()> {
     print_rows(&rows);
     println!(
         "latency: pooled over all clients; ratio: p50 (throughput: aggregate rate) over the first \
-         row of its group (pipelined: the first echo of its three)"
+         row of its group (pipelined: the first echo of its four)"
     );
     println!();
-    print_targets(&checks, 80);
+    print_client_spreads(&spreads);
+    println!();
+    print_targets(&checks, 88);
     println!("loadavg at end {}", loadavg());
     for f in [
         echo_event,
         echo_event_process,
+        echo_event_rounds,
         echo_busy,
         echo_busy_process,
+        echo_busy_rounds,
         daemon,
         daemon_spin,
     ] {
         println!("{}", f.finish()?);
     }
     Ok(())
+}
+
+/// Prints, per group and server, the spread of the clients' own median round trips: the
+/// fastest client's, the median client's and the slowest client's. A server that takes from the
+/// first connection with data lets the clients it happens to serve first go faster, and the
+/// others slower, than one that serves all in turn; the pooled p50 does not show which.
+fn print_client_spreads(spreads: &[(String, String, Vec<f64>)]) {
+    println!("per-client p50 (us): fastest / median / slowest client");
+    for (group, server, p50s) in spreads {
+        if let (Some(first), Some(last)) = (p50s.first(), p50s.last()) {
+            println!(
+                "  {group:<18} {server:<48} {first:>8.2} {:>8.2} {last:>8.2}",
+                p50s[p50s.len() / 2]
+            );
+        }
+    }
 }
 
 /// A same-run target: what, paired ratio, pooled ratio, target, whether higher is better.
@@ -1838,7 +1955,10 @@ fn main() -> BenchResult<()> {
         let wake = args
             .get(i + 2)
             .ok_or("--serve-echo-v2 needs event or busy")?;
-        return serve_echo_v2_process(prefix, wake);
+        let serving = args
+            .get(i + 3)
+            .ok_or("--serve-echo-v2 needs plain or rounds")?;
+        return serve_echo_v2_process(prefix, wake, serving);
     }
     if let Some(i) = args.iter().position(|a| a == "--against") {
         let prefix = args.get(i + 1).ok_or("--against needs a service prefix")?;
