@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use footstrike_model::{Body, BodyParameters};
 use footstrike_msgs::service::{
     OpenErrorKind, REMOTE_CLIENT_BIT, Recheck, ServiceLimits, create_event,
-    create_publish_subscribe, open_event, open_publish_subscribe,
+    create_publish_subscribe, listener_timeout, open_event, open_publish_subscribe,
 };
 use footstrike_msgs::{
     ControlRequest, ImpactResultV2, PING_BODY_ID, REGISTERED_BODY_IDS, ResultMessage, ServiceNames,
@@ -1012,11 +1012,16 @@ impl<W: Wire> Client<W> {
     }
 
     /// Sleeps until the daemon signals a result or `timeout` passes, or only until the next
-    /// re-check when the last event brought no result ([`Recheck`]).
+    /// re-check when the last event brought no result ([`Recheck`]). What is left of a
+    /// deadline can be under a microsecond, which the listener would take for no timeout at
+    /// all ([`listener_timeout`]).
     fn wait_event(&mut self, timeout: Duration) -> Result<(), ClientError> {
         let mut by_event = false;
         self.listener
-            .timed_wait(|_| by_event = true, self.recheck.cap(timeout))
+            .timed_wait(
+                |_| by_event = true,
+                listener_timeout(self.recheck.cap(timeout)),
+            )
             .map_err(|e| ClientError::Port(PortError::Wait(e)))?;
         self.last_wait_by_event = Some(by_event);
         Ok(())

@@ -1,6 +1,7 @@
 //! The daemon's iceoryx2 services: their names, their quality of service, how to open them,
-//! the readiness probe and how a receiver re-checks after an empty wake-up. Daemon and
-//! clients both take them from here, so the two sides cannot drift apart.
+//! the readiness probe, how a receiver re-checks after an empty wake-up and how long a listener
+//! may be told to wait. Daemon and clients both take them from here, so the two sides cannot
+//! drift apart.
 //!
 //! | service | pattern | payload |
 //! |---|---|---|
@@ -34,6 +35,7 @@
 //! - [`open`]: opening (or creating) a service with those limits; [`OpenError`] says why not.
 //! - [`probe`]: the readiness handshake's messages.
 //! - [`recheck`]: [`Recheck`], bounded re-checks after a wake-up that found no sample.
+//! - [`wait`]: [`listener_timeout`], the timeout a listener's timed wait can keep.
 
 pub mod config;
 pub mod limits;
@@ -41,6 +43,7 @@ pub mod names;
 pub mod open;
 pub mod probe;
 pub mod recheck;
+pub mod wait;
 
 pub use limits::ServiceLimits;
 pub use names::{DEFAULT_PREFIX, REMOTE_CLIENT_BIT, ServiceNames};
@@ -49,3 +52,4 @@ pub use open::{
     open_existing_event, open_existing_publish_subscribe, open_publish_subscribe, service_name,
 };
 pub use recheck::Recheck;
+pub use wait::{SHORTEST_LISTENER_TIMEOUT, listener_timeout};

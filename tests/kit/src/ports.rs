@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use footstrike_msgs::service::ServiceLimits;
+use footstrike_msgs::service::{ServiceLimits, listener_timeout};
 use footstrike_msgs::{
     Foot, ImpactResult, ImpactResultV2, PING_BODY_ID, ServiceNames, SourceId, StatusCode,
     TouchdownMessage, TouchdownState, TouchdownStateV2, V1, Wire,
@@ -169,7 +169,7 @@ impl RawClient {
         let before = out.len();
         self.drain(out);
         if out.len() == before {
-            let _ = self.listener.timed_wait(|_| {}, timeout);
+            let _ = self.listener.timed_wait(|_| {}, listener_timeout(timeout));
             self.drain(out);
         }
     }
