@@ -1315,8 +1315,8 @@ fn echo_v2_serve(
 }
 
 /// `--serve-echo-v2 PREFIX event|busy plain|rounds`: [`echo_v2_serve`] as a process of its
-/// own, pinned as the servers are. Prints `ready` once its ports exist and `answered N` when it stops; reads
-/// `run`, `pause` and `stop` lines on its standard input (its end is a stop).
+/// own, pinned as the servers are. Prints `ready` once its ports exist and `answered N` when
+/// it stops; reads `run`, `pause` and `stop` lines on its standard input (its end is a stop).
 fn serve_echo_v2_process(prefix: &str, wake: &str, serving: &str) -> BenchResult<()> {
     use std::io::{BufRead, Write};
     let wake = match wake {
