@@ -127,7 +127,10 @@ def read_trial(
     ``footstrike.read_trial``."""
 
 class _Client:
-    """The native client; ``footstrike.Client`` derives from it."""
+    """The native client; ``footstrike.Client`` derives from it.
+
+    Every timeout is a positive, finite number of seconds (else ``ValueError``); one longer
+    than about a century waits a century."""
 
     def __init__(
         self,

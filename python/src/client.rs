@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use footstrike_client::{BodyError, Client, ClientError, Reply, Ticket};
 use footstrike_msgs::json::{ResultFields, error_message};
-use footstrike_msgs::service::{DEFAULT_PREFIX, OpenErrorKind};
+use footstrike_msgs::service::{DEFAULT_PREFIX, OpenErrorKind, timeout_from_secs};
 use footstrike_msgs::{Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownStateV2};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -41,15 +41,14 @@ fn on_this_thread<R>(py: Python<'_>, f: impl FnOnce() -> R) -> R {
     py.detach(move || Here(f.take()())).take()
 }
 
-/// `seconds` as a `Duration`, or a `ValueError` naming the argument.
+/// `seconds` as a `Duration` (at most a century: [`timeout_from_secs`]), or a `ValueError`
+/// naming the argument.
 fn duration(name: &str, seconds: f64) -> PyResult<Duration> {
-    if seconds.is_finite() && seconds > 0.0 {
-        Ok(Duration::from_secs_f64(seconds))
-    } else {
-        Err(PyValueError::new_err(format!(
+    timeout_from_secs(seconds).ok_or_else(|| {
+        PyValueError::new_err(format!(
             "{name} must be a positive number of seconds, found {seconds}"
-        )))
-    }
+        ))
+    })
 }
 
 fn foot_name(f: Foot) -> &'static str {

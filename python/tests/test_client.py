@@ -140,6 +140,21 @@ def test_an_incompatible_service_is_a_clear_error():
         other.wait(timeout=30)
 
 
+def test_timeouts_too_long_for_a_clock_wait_a_century_and_bad_ones_are_value_errors(daemon):
+    q, qdot, s = touchdowns(3, seed=13)
+    local = footstrike.evaluate(q, qdot, s)
+    # 1e30 s is beyond what a Duration holds, 1e19 s beyond what a deadline can be added to.
+    with footstrike.Client(daemon.prefix, ready_timeout=1e30, stall_timeout=1e19) as client:
+        remote = client.evaluate(q, qdot, s, timeout=1e30)
+        client.submit(q[0], qdot[0], s[0])
+        r = client.recv(timeout=1e19)
+        for bad in (0.0, -1.0, math.inf, math.nan):
+            with pytest.raises(ValueError, match="timeout must be a positive number of seconds"):
+                client.recv(timeout=bad)
+    assert_same_result(remote, local)
+    assert r["status"] == "ok" and bits(r["cmske"]) == bits(local["cmske"][0])
+
+
 def test_a_closed_client_says_so(daemon):
     client = footstrike.Client(daemon.prefix, ready_timeout=30)
     client.close()

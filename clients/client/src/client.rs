@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use footstrike_model::{Body, BodyParameters};
 use footstrike_msgs::service::{
     OpenErrorKind, REMOTE_CLIENT_BIT, Recheck, ServiceLimits, create_event,
-    create_publish_subscribe, listener_timeout, open_event, open_publish_subscribe,
+    create_publish_subscribe, deadline_after, listener_timeout, open_event, open_publish_subscribe,
 };
 use footstrike_msgs::{
     ControlRequest, ImpactResultV2, PING_BODY_ID, REGISTERED_BODY_IDS, ResultMessage, ServiceNames,
@@ -558,7 +558,7 @@ impl<W: Wire> Client<W> {
     /// Fails with [`ClientError::NotReachable`] when no answer comes within `timeout`.
     pub fn wait_ready(&mut self, timeout: Duration) -> Result<(), ClientError> {
         let start = Instant::now();
-        let deadline = start + timeout;
+        let deadline = deadline_after(timeout);
         self.ready = false;
         self.refused = None;
         self.probe_nonce = random_u64() | 1;
@@ -672,10 +672,12 @@ impl<W: Wire> Client<W> {
         Ok(self.queue.pop_front())
     }
 
-    /// The next reply, waiting up to `timeout` for it ([`ClientError::Timeout`] after that).
-    /// Sleeps on the daemon's result event between checks.
+    /// The next reply, waiting up to `timeout` for it ([`ClientError::Timeout`] after that;
+    /// any timeout up to `Duration::MAX`, a longer one than
+    /// [`LONGEST_TIMEOUT`](footstrike_msgs::service::LONGEST_TIMEOUT), about a century, waits
+    /// that long). Sleeps on the daemon's result event between checks.
     pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Reply<W::Result>, ClientError> {
-        let deadline = Instant::now() + timeout;
+        let deadline = deadline_after(timeout);
         loop {
             if let Some(reply) = self.try_recv()? {
                 return Ok(reply);
@@ -699,7 +701,7 @@ impl<W: Wire> Client<W> {
         state: impl Into<W::Touchdown>,
         timeout: Duration,
     ) -> Result<W::Result, ClientError> {
-        let deadline = Instant::now() + timeout;
+        let deadline = deadline_after(timeout);
         let ticket = self.submit(state)?;
         let mut scanned = 0;
         loop {
@@ -971,7 +973,7 @@ impl<W: Wire> Client<W> {
             .notify()
             .map_err(|e| ClientError::Port(PortError::Notify(e)))?;
         let timeout = self.ready_timeout;
-        let deadline = Instant::now() + timeout;
+        let deadline = deadline_after(timeout);
         let reply = loop {
             self.poll()?;
             if let Some(r) = self.control_reply.take() {

@@ -388,3 +388,23 @@ fn an_invalid_prefix_is_a_clear_error() {
     let err = Client::builder(&"x".repeat(300)).open().unwrap_err();
     assert!(matches!(err, ClientError::InvalidPrefix { .. }), "{err:?}");
 }
+
+#[test]
+fn timeouts_up_to_duration_max_are_waited_without_a_panic() {
+    let p = unique_prefix("max-timeout");
+    let echo = start_echo(&p, Script::default());
+    let mut client = Client::builder(&p)
+        .ready_timeout(Duration::MAX)
+        .connect()
+        .expect("connects with an unbounded ready timeout");
+    let r = client
+        .evaluate(touchdown(0.4), Duration::MAX)
+        .expect("evaluate with Duration::MAX");
+    assert_eq!(r.cmske_ratio, 0.4);
+    client.submit(touchdown(0.6)).unwrap();
+    match client.recv_timeout(Duration::MAX).unwrap() {
+        Reply::Result(r) => assert_eq!(r.cmske_ratio, 0.6),
+        other => panic!("{other:?}"),
+    }
+    echo.stop();
+}

@@ -16,7 +16,7 @@ use footstrike_live::page::Page;
 use footstrike_live::qtm::command::Version;
 use footstrike_live::session::{LiveOptions, Sinks, run_lsl, run_with};
 use footstrike_msgs::ModelOptions;
-use footstrike_msgs::service::DEFAULT_PREFIX;
+use footstrike_msgs::service::{DEFAULT_PREFIX, timeout_from_secs};
 use footstrike_replay::replay::Options;
 
 /// Streams 3D markers and force plates from QTM's real-time server, finds each touchdown as it
@@ -89,14 +89,10 @@ struct Cli {
     lsl_wait: f64,
 }
 
+/// `--name`'s seconds as a `Duration`, at most a century ([`timeout_from_secs`]).
 fn seconds(name: &str, v: f64) -> Result<Duration, String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(Duration::from_secs_f64(v))
-    } else {
-        Err(format!(
-            "--{name} must be a positive number of seconds, found {v}"
-        ))
-    }
+    timeout_from_secs(v)
+        .ok_or_else(|| format!("--{name} must be a positive number of seconds, found {v}"))
 }
 
 fn main() -> ExitCode {
@@ -222,6 +218,29 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("footstrike-live: {e}");
             ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_beyond_a_duration_are_a_century_and_bad_ones_a_clear_error() {
+        let century = footstrike_msgs::service::LONGEST_TIMEOUT;
+        assert_eq!(seconds("result-timeout", 1e30).unwrap(), century);
+        assert_eq!(seconds("result-timeout", 1e19).unwrap(), century);
+        assert_eq!(
+            seconds("result-timeout", 0.5).unwrap(),
+            Duration::from_millis(500)
+        );
+        for bad in [0.0, -2.0, f64::INFINITY, f64::NAN] {
+            let e = seconds("result-timeout", bad).unwrap_err().to_string();
+            assert!(
+                e.starts_with("--result-timeout must be a positive number of seconds"),
+                "{e}"
+            );
         }
     }
 }

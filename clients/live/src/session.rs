@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use footstrike_client::ClientError;
 use footstrike_model::ParameterError;
+use footstrike_msgs::service::deadline_after;
 use footstrike_replay::manifest::{DetectionMethod, LoadedManifest, Manifest, ManifestError};
 use footstrike_replay::plan::Item;
 use footstrike_replay::replay::{Options, Outcome, Publisher, ReplayError, pipeline_of};
@@ -428,7 +429,7 @@ fn run_inner(
     }
     let mut run = LiveRun::default();
     let mut online: Option<Online> = None;
-    let mut give_up = Instant::now() + opts.reconnect;
+    let mut give_up = deadline_after(opts.reconnect);
     let mut last_error = String::new();
     let mut connections = 0usize;
     'connect: loop {
@@ -502,12 +503,12 @@ fn run_inner(
                 Ok(Err(e)) => {
                     eprintln!("footstrike-live: connection to QTM lost: {e}; reconnecting");
                     last_error = e.to_string();
-                    give_up = Instant::now() + opts.reconnect;
+                    give_up = deadline_after(opts.reconnect);
                     continue 'connect;
                 }
                 Err(RecvTimeoutError::Disconnected) => {
                     last_error = "the connection closed".into();
-                    give_up = Instant::now() + opts.reconnect;
+                    give_up = deadline_after(opts.reconnect);
                     continue 'connect;
                 }
                 Err(RecvTimeoutError::Timeout) => {}

@@ -19,7 +19,7 @@ use clap::{Args, Parser, Subcommand};
 use footstrike_mocap::inspect::{Options as InspectOptions, inspect};
 use footstrike_model::BodyParameters;
 use footstrike_msgs::ModelOptions;
-use footstrike_msgs::service::DEFAULT_PREFIX;
+use footstrike_msgs::service::{DEFAULT_PREFIX, timeout_from_secs};
 use footstrike_replay::manifest::{Ids, ModelSection};
 use footstrike_replay::plan::{Item, from_recording, from_trial, to_recording};
 use footstrike_replay::recording::{read_recording, write_binary};
@@ -191,12 +191,10 @@ fn load_items(path: &Path) -> Result<Loaded> {
     }
 }
 
+/// `--name`'s seconds as a `Duration`, at most a century ([`timeout_from_secs`]).
 fn seconds(name: &str, v: f64) -> Result<Duration> {
-    if v.is_finite() && v > 0.0 {
-        Ok(Duration::from_secs_f64(v))
-    } else {
-        Err(format!("--{name} must be a positive number of seconds, found {v}").into())
-    }
+    timeout_from_secs(v)
+        .ok_or_else(|| format!("--{name} must be a positive number of seconds, found {v}").into())
 }
 
 fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
@@ -331,6 +329,29 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("footstrike-replay: {e}");
             ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_beyond_a_duration_are_a_century_and_bad_ones_a_clear_error() {
+        let century = footstrike_msgs::service::LONGEST_TIMEOUT;
+        assert_eq!(seconds("result-timeout", 1e30).unwrap(), century);
+        assert_eq!(seconds("result-timeout", 1e19).unwrap(), century);
+        assert_eq!(
+            seconds("result-timeout", 0.5).unwrap(),
+            Duration::from_millis(500)
+        );
+        for bad in [0.0, -2.0, f64::INFINITY, f64::NAN] {
+            let e = seconds("result-timeout", bad).unwrap_err().to_string();
+            assert!(
+                e.starts_with("--result-timeout must be a positive number of seconds"),
+                "{e}"
+            );
         }
     }
 }

@@ -21,6 +21,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use footstrike_client::{BodyError, Client, ClientError, Reply, Ticket};
 use footstrike_model::BodyParameters;
+use footstrike_msgs::service::deadline_after;
 use footstrike_msgs::{
     Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownState, TouchdownStateV2, V2,
 };
@@ -266,7 +267,7 @@ impl Publisher {
     /// Waits up to the result timeout for the outcomes still outstanding; those that do not
     /// come get an error for the timeout. Returns every outcome, keyed.
     pub fn finish(&mut self) -> Result<Vec<(usize, Outcome)>, ClientError> {
-        let deadline = Instant::now() + self.result_timeout;
+        let deadline = deadline_after(self.result_timeout);
         let mut done = Vec::new();
         while !self.waiting.is_empty() {
             let now = Instant::now();

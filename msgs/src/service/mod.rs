@@ -1,6 +1,6 @@
 //! The daemon's iceoryx2 services: their names, their quality of service, how to open them,
-//! the readiness probe, how a receiver re-checks after an empty wake-up and how long a listener
-//! may be told to wait. Daemon and clients both take them from here, so the two sides cannot
+//! the readiness probe, how a receiver re-checks after an empty wake-up and how long a wait
+//! may be. Daemon and clients both take them from here, so the two sides cannot
 //! drift apart.
 //!
 //! | service | pattern | payload |
@@ -35,7 +35,8 @@
 //! - [`open`]: opening (or creating) a service with those limits; [`OpenError`] says why not.
 //! - [`probe`]: the readiness handshake's messages.
 //! - [`recheck`]: [`Recheck`], bounded re-checks after a wake-up that found no sample.
-//! - [`wait`]: [`listener_timeout`], the timeout a listener's timed wait can keep.
+//! - [`wait`]: the timeouts a listener's timed wait and a deadline can keep
+//!   ([`listener_timeout`], [`deadline_after`], [`timeout_from_secs`]).
 
 pub mod config;
 pub mod limits;
@@ -52,4 +53,6 @@ pub use open::{
     open_existing_event, open_existing_publish_subscribe, open_publish_subscribe, service_name,
 };
 pub use recheck::Recheck;
-pub use wait::{SHORTEST_LISTENER_TIMEOUT, listener_timeout};
+pub use wait::{
+    LONGEST_TIMEOUT, SHORTEST_LISTENER_TIMEOUT, deadline_after, listener_timeout, timeout_from_secs,
+};

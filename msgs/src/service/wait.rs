@@ -1,23 +1,47 @@
-//! How long a listener may be told to wait.
+//! How long footstrike waits: the timeouts a listener and a deadline can keep.
 //!
 //! iceoryx2 (0.10) waits in `Listener::timed_wait` on a Unix datagram socket whose receive
 //! timeout (`SO_RCVTIMEO`) it sets to the timeout in whole microseconds, and to that socket
 //! option a zero means "no timeout". A wait shorter than one microsecond, such as what is left
 //! of a deadline that has all but passed, would therefore block until the next notification,
-//! and for ever when none comes (a client waiting for a daemon that has died). Every timed
-//! listener wait goes through [`listener_timeout`]. (The WaitSet is not affected: its epoll
-//! wait rounds up to the next millisecond.)
+//! and for ever when none comes (a client waiting for a daemon that has died). At the other
+//! end, `Instant + Duration` panics past what the clock can count, and the socket timeout's
+//! seconds are a signed number. So every timeout a user gives (the client library's, the
+//! Python package's, the command lines') is kept within [`SHORTEST_LISTENER_TIMEOUT`] and
+//! [`LONGEST_TIMEOUT`]: [`listener_timeout`] for a listener's timed wait, [`deadline_after`]
+//! for a deadline, [`timeout_from_secs`] for seconds as given. (The WaitSet is not affected
+//! at the short end: its epoll wait rounds up to the next millisecond.)
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// The shortest timeout a listener is given: one microsecond, the resolution of its socket
 /// timeout.
 pub const SHORTEST_LISTENER_TIMEOUT: Duration = Duration::from_micros(1);
 
-/// `timeout`, but at least [`SHORTEST_LISTENER_TIMEOUT`], so that a wait that should end at
-/// once ends within a microsecond instead of never.
+/// The longest timeout footstrike keeps, about a century: a longer one (`Duration::MAX`,
+/// `1e30` seconds) waits this long, which is "no limit" for any run, and both the clock and
+/// the socket timeout can count it.
+pub const LONGEST_TIMEOUT: Duration = Duration::from_secs(100 * 365 * 24 * 3600);
+
+/// `timeout` within [`SHORTEST_LISTENER_TIMEOUT`] and [`LONGEST_TIMEOUT`], for a listener's
+/// timed wait: a wait that should end at once ends within a microsecond instead of never.
 pub fn listener_timeout(timeout: Duration) -> Duration {
-    timeout.max(SHORTEST_LISTENER_TIMEOUT)
+    timeout.clamp(SHORTEST_LISTENER_TIMEOUT, LONGEST_TIMEOUT)
+}
+
+/// The instant `timeout` from now, `timeout` at most [`LONGEST_TIMEOUT`] (where
+/// `Instant::now() + timeout` would panic for `Duration::MAX`).
+pub fn deadline_after(timeout: Duration) -> Instant {
+    Instant::now() + timeout.min(LONGEST_TIMEOUT)
+}
+
+/// `seconds` as a timeout: `None` unless finite and positive; more than [`LONGEST_TIMEOUT`]
+/// is [`LONGEST_TIMEOUT`] (where `Duration::from_secs_f64` would panic from about 1.8e19 s).
+pub fn timeout_from_secs(seconds: f64) -> Option<Duration> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return None;
+    }
+    Some(Duration::try_from_secs_f64(seconds).map_or(LONGEST_TIMEOUT, |d| d.min(LONGEST_TIMEOUT)))
 }
 
 #[cfg(test)]
@@ -34,7 +58,22 @@ mod tests {
         );
         let longer = Duration::from_nanos(1_001);
         assert_eq!(listener_timeout(longer), longer);
-        assert_eq!(listener_timeout(Duration::MAX), Duration::MAX);
+        assert_eq!(listener_timeout(Duration::MAX), LONGEST_TIMEOUT);
+    }
+
+    #[test]
+    fn deadlines_and_seconds_are_kept_within_the_longest_timeout() {
+        let far = deadline_after(Duration::MAX);
+        assert!(far > Instant::now() + LONGEST_TIMEOUT - Duration::from_secs(60));
+        let soon = deadline_after(Duration::from_millis(5));
+        assert!(soon <= Instant::now() + Duration::from_millis(5));
+        assert_eq!(timeout_from_secs(0.25), Some(Duration::from_millis(250)));
+        assert_eq!(timeout_from_secs(1e30), Some(LONGEST_TIMEOUT));
+        assert_eq!(timeout_from_secs(1e19), Some(LONGEST_TIMEOUT));
+        assert_eq!(timeout_from_secs(f64::MAX), Some(LONGEST_TIMEOUT));
+        for bad in [0.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert_eq!(timeout_from_secs(bad), None, "{bad}");
+        }
     }
 
     /// A real listener, no notification: a wait of 500 ns must end. Without
