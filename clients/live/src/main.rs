@@ -16,7 +16,7 @@ use footstrike_live::page::Page;
 use footstrike_live::qtm::command::Version;
 use footstrike_live::session::{LiveOptions, Sinks, run_lsl, run_with};
 use footstrike_msgs::ModelOptions;
-use footstrike_msgs::service::{DEFAULT_PREFIX, timeout_from_secs};
+use footstrike_msgs::service::{DEFAULT_PREFIX, option_seconds, timeout_from_secs};
 use footstrike_replay::replay::Options;
 
 /// Streams 3D markers and force plates from QTM's real-time server, finds each touchdown as it
@@ -89,12 +89,6 @@ struct Cli {
     lsl_wait: f64,
 }
 
-/// `--name`'s seconds as a `Duration`, at most a century ([`timeout_from_secs`]).
-fn seconds(name: &str, v: f64) -> Result<Duration, String> {
-    timeout_from_secs(v)
-        .ok_or_else(|| format!("--{name} must be a positive number of seconds, found {v}"))
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let opts = (|| -> Result<LiveOptions, String> {
@@ -104,17 +98,17 @@ fn main() -> ExitCode {
             version: Version::parse(&cli.qtm_version)
                 .ok_or_else(|| format!("--qtm-version {:?} is not MAJOR.MINOR", cli.qtm_version))?,
             connect_timeout: Duration::from_secs(5),
-            reconnect: seconds("reconnect", cli.reconnect)?,
+            reconnect: option_seconds("reconnect", cli.reconnect)?,
             stall: (cli.stall != 0.0)
-                .then(|| seconds("stall", cli.stall))
+                .then(|| option_seconds("stall", cli.stall))
                 .transpose()?,
-            history_s: seconds("history", cli.history)?.as_secs_f64(),
+            history_s: option_seconds("history", cli.history)?.as_secs_f64(),
             json: cli.json,
             daemon: Options {
                 prefix: cli.prefix.clone(),
                 speed: 0.0,
-                ready_timeout: seconds("ready-timeout", cli.ready_timeout)?,
-                result_timeout: seconds("result-timeout", cli.result_timeout)?,
+                ready_timeout: option_seconds("ready-timeout", cli.ready_timeout)?,
+                result_timeout: option_seconds("result-timeout", cli.result_timeout)?,
                 progress: false,
                 model: ModelOptions::PAPER,
                 body: None,
@@ -189,8 +183,8 @@ fn main() -> ExitCode {
         // The last samples on their way to the consumers before the outlet closes.
         std::thread::sleep(Duration::from_secs(1));
     }
-    if page.is_some() && cli.http_linger.is_finite() && cli.http_linger > 0.0 {
-        std::thread::sleep(Duration::from_secs_f64(cli.http_linger));
+    if let Some(linger) = timeout_from_secs(cli.http_linger).filter(|_| page.is_some()) {
+        std::thread::sleep(linger);
     }
     match result {
         Ok(r) => {
@@ -218,29 +212,6 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("footstrike-live: {e}");
             ExitCode::from(2)
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn seconds_beyond_a_duration_are_a_century_and_bad_ones_a_clear_error() {
-        let century = footstrike_msgs::service::LONGEST_TIMEOUT;
-        assert_eq!(seconds("result-timeout", 1e30).unwrap(), century);
-        assert_eq!(seconds("result-timeout", 1e19).unwrap(), century);
-        assert_eq!(
-            seconds("result-timeout", 0.5).unwrap(),
-            Duration::from_millis(500)
-        );
-        for bad in [0.0, -2.0, f64::INFINITY, f64::NAN] {
-            let e = seconds("result-timeout", bad).unwrap_err().to_string();
-            assert!(
-                e.starts_with("--result-timeout must be a positive number of seconds"),
-                "{e}"
-            );
         }
     }
 }

@@ -13,13 +13,12 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 use footstrike_mocap::inspect::{Options as InspectOptions, inspect};
 use footstrike_model::BodyParameters;
 use footstrike_msgs::ModelOptions;
-use footstrike_msgs::service::{DEFAULT_PREFIX, timeout_from_secs};
+use footstrike_msgs::service::{DEFAULT_PREFIX, option_seconds};
 use footstrike_replay::manifest::{Ids, ModelSection};
 use footstrike_replay::plan::{Item, from_recording, from_trial, to_recording};
 use footstrike_replay::recording::{read_recording, write_binary};
@@ -191,12 +190,6 @@ fn load_items(path: &Path) -> Result<Loaded> {
     }
 }
 
-/// `--name`'s seconds as a `Duration`, at most a century ([`timeout_from_secs`]).
-fn seconds(name: &str, v: f64) -> Result<Duration> {
-    timeout_from_secs(v)
-        .ok_or_else(|| format!("--{name} must be a positive number of seconds, found {v}").into())
-}
-
 fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
     let input = a.input.expect("clap requires the input");
     if !(a.speed.is_finite() && a.speed >= 0.0) {
@@ -217,8 +210,8 @@ fn run_replay(a: ReplayArgs) -> Result<ExitCode> {
         remote: a.remote,
         prefix: a.prefix,
         speed: a.speed,
-        ready_timeout: seconds("ready-timeout", a.ready_timeout)?,
-        result_timeout: seconds("result-timeout", a.result_timeout)?,
+        ready_timeout: option_seconds("ready-timeout", a.ready_timeout)?,
+        result_timeout: option_seconds("result-timeout", a.result_timeout)?,
         progress: items.len() > 20
             && std::io::stderr().is_terminal()
             && std::io::stdout().is_terminal(),
@@ -329,29 +322,6 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("footstrike-replay: {e}");
             ExitCode::from(2)
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn seconds_beyond_a_duration_are_a_century_and_bad_ones_a_clear_error() {
-        let century = footstrike_msgs::service::LONGEST_TIMEOUT;
-        assert_eq!(seconds("result-timeout", 1e30).unwrap(), century);
-        assert_eq!(seconds("result-timeout", 1e19).unwrap(), century);
-        assert_eq!(
-            seconds("result-timeout", 0.5).unwrap(),
-            Duration::from_millis(500)
-        );
-        for bad in [0.0, -2.0, f64::INFINITY, f64::NAN] {
-            let e = seconds("result-timeout", bad).unwrap_err().to_string();
-            assert!(
-                e.starts_with("--result-timeout must be a positive number of seconds"),
-                "{e}"
-            );
         }
     }
 }

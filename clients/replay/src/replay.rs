@@ -21,7 +21,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use footstrike_client::{BodyError, Client, ClientError, Reply, Ticket};
 use footstrike_model::BodyParameters;
-use footstrike_msgs::service::deadline_after;
+use footstrike_msgs::service::{deadline_after, timeout_from_secs};
 use footstrike_msgs::{
     Foot, ImpactResultV2, ModelOptions, SourceId, TouchdownState, TouchdownStateV2, V2,
 };
@@ -335,7 +335,9 @@ impl<'a> Session<'a> {
             if self.opts.speed > 0.0
                 && let Some(t) = it.time_s
             {
-                let due = start + Duration::from_secs_f64(((t - t0) / self.opts.speed).max(0.0));
+                // At most a century after the start, however slow the speed or odd the time.
+                let after = timeout_from_secs((t - t0) / self.opts.speed).unwrap_or_default();
+                let due = start + after;
                 let done = self.publisher.collect_until(due)?;
                 self.record(done);
             }

@@ -54,5 +54,6 @@ pub use open::{
 };
 pub use recheck::Recheck;
 pub use wait::{
-    LONGEST_TIMEOUT, SHORTEST_LISTENER_TIMEOUT, deadline_after, listener_timeout, timeout_from_secs,
+    LONGEST_TIMEOUT, SHORTEST_LISTENER_TIMEOUT, deadline_after, listener_timeout, option_seconds,
+    timeout_from_secs,
 };

@@ -9,7 +9,7 @@
 //! seconds are a signed number. So every timeout a user gives (the client library's, the
 //! Python package's, the command lines') is kept within [`SHORTEST_LISTENER_TIMEOUT`] and
 //! [`LONGEST_TIMEOUT`]: [`listener_timeout`] for a listener's timed wait, [`deadline_after`]
-//! for a deadline, [`timeout_from_secs`] for seconds as given. (The WaitSet is not affected
+//! for a deadline, [`timeout_from_secs`] and [`option_seconds`] for seconds as given. (The WaitSet is not affected
 //! at the short end: its epoll wait rounds up to the next millisecond.)
 
 use std::time::{Duration, Instant};
@@ -44,6 +44,13 @@ pub fn timeout_from_secs(seconds: f64) -> Option<Duration> {
     Some(Duration::try_from_secs_f64(seconds).map_or(LONGEST_TIMEOUT, |d| d.min(LONGEST_TIMEOUT)))
 }
 
+/// [`timeout_from_secs`] for the command-line option `--name`: an error naming the option
+/// when the seconds are not positive and finite.
+pub fn option_seconds(name: &str, seconds: f64) -> Result<Duration, String> {
+    timeout_from_secs(seconds)
+        .ok_or_else(|| format!("--{name} must be a positive number of seconds, found {seconds}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,7 +80,13 @@ mod tests {
         assert_eq!(timeout_from_secs(f64::MAX), Some(LONGEST_TIMEOUT));
         for bad in [0.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
             assert_eq!(timeout_from_secs(bad), None, "{bad}");
+            let e = option_seconds("result-timeout", bad).unwrap_err();
+            assert_eq!(
+                e,
+                format!("--result-timeout must be a positive number of seconds, found {bad}")
+            );
         }
+        assert_eq!(option_seconds("stall", 1e30), Ok(LONGEST_TIMEOUT));
     }
 
     /// A real listener, no notification: a wait of 500 ns must end. Without

@@ -21,6 +21,7 @@ use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::time::{Duration, Instant};
 
 use footstrike_mocap::markers::MarkerTrajectories;
+use footstrike_msgs::service::timeout_from_secs;
 use footstrike_replay::manifest::LoadedManifest;
 use footstrike_replay::trial::{PlateData, Trial, TrialError};
 
@@ -312,7 +313,7 @@ impl Playback<'_> {
             if self.opts.realtime {
                 let t = frame.timestamp_us as f64 * 1e-6;
                 let (t0_wall, t0) = *clock.get_or_insert((Instant::now(), t));
-                let due = t0_wall + Duration::from_secs_f64((t - t0).max(0.0));
+                let due = t0_wall + timeout_from_secs(t - t0).unwrap_or_default();
                 if let Some(wait) = due.checked_duration_since(Instant::now()) {
                     std::thread::sleep(wait);
                 }
