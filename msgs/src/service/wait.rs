@@ -9,8 +9,9 @@
 //! seconds are a signed number. So every timeout a user gives (the client library's, the
 //! Python package's, the command lines') is kept within [`SHORTEST_LISTENER_TIMEOUT`] and
 //! [`LONGEST_TIMEOUT`]: [`listener_timeout`] for a listener's timed wait, [`deadline_after`]
-//! for a deadline, [`timeout_from_secs`] and [`option_seconds`] for seconds as given. (The WaitSet is not affected
-//! at the short end: its epoll wait rounds up to the next millisecond.)
+//! for a deadline, [`timeout_from_secs`] and [`option_seconds`] for seconds as given. (The
+//! WaitSet is not affected at the short end: its epoll wait rounds up to the next
+//! millisecond.)
 
 use std::time::{Duration, Instant};
 
