@@ -260,6 +260,7 @@ pub fn evaluate_line(line: &TouchdownLine, body: &Body) -> ResultLine {
 mod tests {
     use super::*;
     use footstrike_msgs::{JointSetting, LegSetting};
+    use footstrike_testkit::random::uniform;
 
     #[test]
     fn every_model_error_maps_to_its_code_and_message() {
@@ -319,14 +320,7 @@ mod tests {
     #[test]
     fn the_edge_and_the_wire_give_the_same_line() {
         let body = Body::table_1();
-        // A small deterministic generator (xorshift), so the test needs no extra crate.
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15);
         let specials = [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300, -2.0, 0.0];
         let mut kinds = std::collections::BTreeSet::new();
         for id in 0..4000u64 {
@@ -356,17 +350,6 @@ mod tests {
         }
         // Results and several kinds of rejection were compared, not only one.
         assert!(kinds.len() >= 5, "{kinds:?}");
-    }
-
-    /// A small deterministic generator (xorshift) of numbers in [0, 1).
-    fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut x = seed;
-        move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        }
     }
 
     /// A touchdown line, bad in one of several ways for some ids.

@@ -66,13 +66,7 @@ fn assert_matches_library(out: &Value, body: &Body, id: u64, td: &Touchdown) {
 
 /// Deterministic pseudo-random touchdowns (xorshift), all valid.
 fn touchdowns(n: usize) -> Vec<(u64, Touchdown)> {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = footstrike_testkit::random::uniform(0x9E37_79B9_7F4A_7C15);
     (0..n)
         .map(|i| {
             let mut u = |lo: f64, hi: f64| lo + (hi - lo) * next();

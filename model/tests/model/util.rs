@@ -1,14 +1,11 @@
 //! What the modules of this binary share beyond the test kit.
 
-/// xorshift64: deterministic, no dependency.
+/// xorshift64 ([`footstrike_testkit::random::xorshift`]) with the draws these tests use.
 pub struct Rng(pub u64);
 
 impl Rng {
     pub fn bits(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
+        footstrike_testkit::random::xorshift(&mut self.0)
     }
     pub fn unit(&mut self) -> f64 {
         (self.bits() >> 11) as f64 / (1u64 << 53) as f64

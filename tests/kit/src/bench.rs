@@ -68,13 +68,7 @@ impl Measurement for ThreadCpuTime {
 /// velocities alternately vertical only and tilted with joint rates, so neither branch
 /// prediction nor constant folding sees a repeated input.
 pub fn varied_touchdowns(n: usize) -> Vec<Touchdown> {
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = crate::random::uniform(0x2545_F491_4F6C_DD1D);
     (0..n)
         .map(|i| {
             let mut u = |lo: f64, hi: f64| lo + (hi - lo) * next();

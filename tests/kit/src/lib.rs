@@ -4,6 +4,7 @@
 //! - [`files`]: temporary files and scratch directories unique to the process, line edits.
 //! - [`run_binary`]: a one-shot command with stdin, killed and failed after 60 s.
 //! - [`ChildDaemon`]: `footstrike serve` as a child process (tests and benches alike).
+//! - [`random`]: reproducible pseudo-random numbers (xorshift64), no dependency.
 //! - `ports` (feature `ports`): raw iceoryx2 clients and stand-in daemons built from the
 //!   documented QoS numbers, deterministic touchdowns, and [`ports::assert_numbers_equal_model`].
 //! - `readers` (feature `readers`): a reader fails with a located error, never a panic.
@@ -22,6 +23,7 @@ pub mod files;
 pub mod ports;
 mod prefix;
 mod process;
+pub mod random;
 #[cfg(feature = "readers")]
 pub mod readers;
 #[cfg(feature = "strategies")]

@@ -11,6 +11,7 @@ use footstrike_live::qtm::command::{Component, Version};
 use footstrike_live::qtm::data::DataFrame;
 use footstrike_live::qtm::packet::{FramingError, Packet, PacketType};
 use footstrike_live::qtm::server::ServerOptions;
+use footstrike_testkit::random::xorshift;
 
 use crate::util::*;
 
@@ -95,16 +96,9 @@ fn peers_that_are_not_qtm_are_clear_errors() {
     assert!(matches!(e, QtmError::Connect { .. }), "{e}");
 }
 
-/// xorshift64: reproducible bytes without a dependency.
+/// Reproducible bytes: the low byte of each xorshift64 state.
 fn bytes(seed: &mut u64, n: usize) -> Vec<u8> {
-    (0..n)
-        .map(|_| {
-            *seed ^= *seed << 13;
-            *seed ^= *seed >> 7;
-            *seed ^= *seed << 17;
-            *seed as u8
-        })
-        .collect()
+    (0..n).map(|_| xorshift(seed) as u8).collect()
 }
 
 #[test]
