@@ -55,6 +55,7 @@ use footstrike_msgs::service::ServiceLimits;
 use footstrike_msgs::{
     Foot, ImpactResult, PING_BODY_ID, ServiceNames, SourceId, StatusCode, TouchdownState,
 };
+use footstrike_testkit::ports::answer_to_v2;
 use footstrike_testkit::{ChildDaemon, ServeCommand, unique_prefix};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -1273,13 +1274,8 @@ fn echo_v2_serve(
                 probe::pong_v2(&s, 0)
             } else {
                 ImpactResultV2 {
-                    status: StatusCode::Ok as u32,
-                    source: s.source,
-                    sequence: s.sequence,
-                    capture_time_ns: s.capture_time_ns,
                     compute_time_ns: unix_ns(),
-                    body_id: s.body_id,
-                    ..ImpactResultV2::default()
+                    ..answer_to_v2(&s)
                 }
             };
             let client = s.client();

@@ -40,11 +40,12 @@ use footstrike_msgs::service::{
     open_publish_subscribe, probe,
 };
 use footstrike_msgs::{
-    Foot, ImpactResultV2, ModelOptions, ServiceNames, StatusCode, TouchdownState, TouchdownStateV2,
+    Foot, ImpactResultV2, ModelOptions, ServiceNames, TouchdownState, TouchdownStateV2,
 };
 use footstrike_replay::manifest::LoadedManifest;
 use footstrike_replay::replay::{Options, Outcome, Publisher};
 use footstrike_replay::trial::{Calibration, Trial};
+use footstrike_testkit::ports::answer_to_v2;
 use footstrike_testkit::{ChildDaemon, unique_prefix};
 use iceoryx2::prelude::*;
 
@@ -154,14 +155,7 @@ impl Echo {
                         let r = if probe::is_probe_v2(&s) {
                             probe::pong_v2(&s, 0)
                         } else {
-                            ImpactResultV2 {
-                                status: StatusCode::Ok as u32,
-                                source: s.source,
-                                sequence: s.sequence,
-                                capture_time_ns: s.capture_time_ns,
-                                body_id: s.body_id,
-                                ..ImpactResultV2::default()
-                            }
+                            answer_to_v2(&s)
                         };
                         let client = s.client();
                         drop(s);
