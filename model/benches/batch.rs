@@ -17,6 +17,11 @@
 //! - `scalar/columns`, `batch/columns`: the fields the Python package returns (`qdot+`, `T`,
 //!   `T+`, `T_c`, `T_c / T`, `m_e`, `mu_c`, `Lambda`) written to columns, as a caller that
 //!   fills arrays does; the matrices it does not read need not be computed.
+//! - `batch_with/arrays`, `fours/arrays`: the same fields and the friction need, each into an
+//!   array of its own (one per field, `qdot+` and `Lambda` row-major), as the Python package's
+//!   columns are: [`evaluate_each_with`] one touchdown at a time against
+//!   [`evaluate_fours_with`], whose chunks of four come field by field (one store of four per
+//!   field).
 //!
 //! Each runs twice, in group `wall` (wall-clock time) and in group `thread_cpu` (CPU time of
 //! the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other work,
@@ -27,8 +32,9 @@ use std::hint::black_box;
 use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use footstrike_model::{
-    Body, CodePath, ImpactReport, TouchdownError, evaluate, evaluate_each, evaluate_each_via,
-    evaluate_many,
+    Body, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, TouchdownError,
+    VariantReport, evaluate, evaluate_each, evaluate_each_via, evaluate_each_with,
+    evaluate_fours_with, evaluate_many,
 };
 use footstrike_testkit::bench::{ThreadCpuTime, varied_touchdowns};
 
@@ -65,6 +71,63 @@ impl Columns {
             r.critical_friction,
         ];
         self.impulse[i] = r.impulse.into();
+    }
+}
+
+/// The fields of [`Columns`] and the friction need, one array each, as `footstrike.evaluate`
+/// returns them.
+struct Arrays {
+    qdot_plus: Vec<f64>,
+    scalars: [Vec<f64>; 7],
+    impulse: Vec<f64>,
+}
+
+impl Arrays {
+    fn new() -> Self {
+        Arrays {
+            qdot_plus: vec![0.0; 5 * N],
+            scalars: std::array::from_fn(|_| vec![0.0; N]),
+            impulse: vec![0.0; 2 * N],
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize, r: Result<VariantReport, TouchdownError>) {
+        let v = r.expect("valid touchdowns");
+        let r = &v.report;
+        self.qdot_plus[5 * i..5 * i + 5].copy_from_slice(r.qdot_plus.as_slice());
+        let [t, tp, tc, ratio, me, mu, need] = &mut self.scalars;
+        t[i] = r.kinetic_energy;
+        tp[i] = r.kinetic_energy_after;
+        tc[i] = r.cmske;
+        ratio[i] = r.cmske_ratio;
+        me[i] = r.effective_mass;
+        mu[i] = r.critical_friction;
+        need[i] = v.friction_needed.unwrap_or(f64::NAN);
+        self.impulse[2 * i..2 * i + 2].copy_from_slice(r.impulse.as_slice());
+    }
+
+    #[inline(always)]
+    fn set_four(&mut self, i: usize, f: &FourReports) {
+        let qp = &mut self.qdot_plus[5 * i..5 * i + 20];
+        for l in 0..4 {
+            for (j, c) in f.qdot_plus.iter().enumerate() {
+                qp[5 * l + j] = c[l];
+            }
+        }
+        let [t, tp, tc, ratio, me, mu, need] = &mut self.scalars;
+        t[i..i + 4].copy_from_slice(&f.kinetic_energy);
+        tp[i..i + 4].copy_from_slice(&f.kinetic_energy_after);
+        tc[i..i + 4].copy_from_slice(&f.cmske);
+        ratio[i..i + 4].copy_from_slice(&f.cmske_ratio);
+        me[i..i + 4].copy_from_slice(&f.effective_mass);
+        mu[i..i + 4].copy_from_slice(&f.critical_friction);
+        need[i..i + 4].copy_from_slice(&f.friction_needed);
+        let imp = &mut self.impulse[2 * i..2 * i + 8];
+        for l in 0..4 {
+            imp[2 * l] = f.impulse[0][l];
+            imp[2 * l + 1] = f.impulse[1][l];
+        }
     }
 }
 
@@ -145,6 +208,37 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
             let tds = black_box(&tds);
             evaluate_each(black_box(&body), N, |i| tds[i], |i, r| columns.set(i, r));
             black_box(&mut columns);
+        })
+    });
+    let mut arrays = Arrays::new();
+    let options = ImpactOptions::PAPER;
+    group.bench_function("batch_with/arrays", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_each_with(
+                black_box(&body),
+                black_box(&options),
+                N,
+                |i| tds[i],
+                |i, r| arrays.set(i, r),
+            );
+            black_box(&mut arrays);
+        })
+    });
+    group.bench_function("fours/arrays", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_fours_with(
+                black_box(&body),
+                black_box(&options),
+                N,
+                |i| tds[i],
+                |i, handed| match handed {
+                    Handed::Four(f) => arrays.set_four(i, f),
+                    Handed::One(r) => arrays.set(i, r),
+                },
+            );
+            black_box(&mut arrays);
         })
     });
     group.finish();

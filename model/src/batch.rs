@@ -1,6 +1,9 @@
 //! Many touchdowns at once: [`evaluate_each`] and [`evaluate_many`], bit for bit what
 //! [`evaluate`] gives for each touchdown, and [`evaluate_each_with`] and [`evaluate_many_with`],
-//! bit for bit what [`evaluate_with`] gives with the same options.
+//! bit for bit what [`evaluate_with`] gives with the same options. [`evaluate_fours_with`]
+//! gives [`evaluate_each_with`]'s results to callers that fill columns: a chunk of four
+//! touchdowns that all ran in the lanes and all stuck comes field by field ([`FourReports`]),
+//! so that each column takes one store of four values.
 //!
 //! The lanes compute the paper's model (eq. 2-13). The variants that [`evaluate_with`]
 //! computes from the paper's report (free joints, full leg, `e = 0`, any floor friction) take
@@ -13,12 +16,14 @@
 //!
 //! For every touchdown `i`, the result handed over is `evaluate(body, &touchdown(i))`
 //! exactly: every `f64` of the [`ImpactReport`] bit for bit (signs of zeros included), and for
-//! a rejected touchdown the same [`TouchdownError`]. `model/tests/model/batch.rs` checks this
-//! on hundreds of thousands of random touchdowns of random bodies (the model's range and far
-//! beyond it, heel and toe strikes), every error kind (NaN and infinite inputs, strike
-//! indices outside `[0, 1]`, zero and overflowing velocities) mixed into the chunks, and every
-//! batch length from 0 to 9, on the AVX2 path and on the portable one; and the variants'
-//! reports against [`evaluate_with`]'s, for options of both kinds and invalid ones.
+//! a rejected touchdown the same [`TouchdownError`]; for [`evaluate_fours_with`], every field
+//! of every lane of a [`FourReports`] is that touchdown's field of [`evaluate_with`]'s report.
+//! `model/tests/model/batch.rs` checks this on hundreds of thousands of random touchdowns of
+//! random bodies (the model's range and far beyond it, heel and toe strikes), every error
+//! kind (NaN and infinite inputs, strike indices outside `[0, 1]`, zero and overflowing
+//! velocities) mixed into the chunks, and every batch length from 0 to 9, on the AVX2 path
+//! and on the portable one; and the variants' reports against [`evaluate_with`]'s, for
+//! options of both kinds and invalid ones.
 //!
 //! ## How
 //!
@@ -45,6 +50,7 @@
 use nalgebra::{Matrix5, Vector2, Vector5};
 
 use crate::body::Body;
+use crate::contact::{NORMAL, TANGENTIAL};
 use crate::error::TouchdownError;
 use crate::general::{VariantReport, evaluate_with, starts_from_the_paper, with_paper_report};
 use crate::impact::{ImpactReport, Touchdown, evaluate};
@@ -221,21 +227,236 @@ pub fn evaluate_many_with(
     );
 }
 
-/// [`each`] on `path`: AVX2 where asked for and the CPU has it.
+/// Four consecutive touchdowns' results, field by field: lane `l` of every field is
+/// touchdown `i + l`'s (see [`Handed::Four`]), bit for bit the field of the [`VariantReport`]
+/// that [`evaluate_with`] gives for it. The fields of `footstrike eval`'s output; the matrices
+/// `M_e` and `P_c`, and the variants' fields (zero joint impulses, no slip: every touchdown of
+/// a [`Handed::Four`] stuck), are left out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FourReports {
+    /// `qdot+` (eq. 7), `[coordinate][lane]`.
+    pub qdot_plus: [[f64; 4]; 5],
+    /// `T` before the impact, J.
+    pub kinetic_energy: [f64; 4],
+    /// `T+` after it, J.
+    pub kinetic_energy_after: [f64; 4],
+    /// `T_c = T - T+`, the CMSKE (eq. 12), J.
+    pub cmske: [f64; 4],
+    /// `T_c / T`.
+    pub cmske_ratio: [f64; 4],
+    /// `m_e`, the vertical effective mass (entry `[1][1]` of `M_e`, eq. 11), kg.
+    pub effective_mass: [f64; 4],
+    /// `mu_c` (eq. 13).
+    pub critical_friction: [f64; 4],
+    /// The contact impulse `Lambda = [tangential, normal]` (eq. 6), N s, `[component][lane]`.
+    pub impulse: [[f64; 4]; 2],
+    /// [`VariantReport::friction_needed`], NaN where it is `None` (`Lambda_n <= 0`).
+    pub friction_needed: [f64; 4],
+}
+
+/// How [`evaluate_fours_with`] hands touchdowns over.
+// Passed by value straight into the caller's (inlined) callback: boxing the large variant
+// would allocate once per touchdown.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum Handed<'a> {
+    /// Touchdowns `i..i + 4`, each evaluated in the lanes, none rejected and none sliding.
+    Four(&'a FourReports),
+    /// Touchdown `i` on its own: `evaluate_with(body, &touchdown(i), options)`.
+    One(Result<VariantReport, TouchdownError>),
+}
+
+/// [`evaluate_each_with`] for callers that fill columns: the same results, bit for bit, but
+/// a chunk of four consecutive touchdowns that all ran in the lanes and all stuck comes as
+/// one `result(i, Handed::Four(..))`, field by field, which a caller writes with one store per
+/// field instead of four; every other touchdown comes as `result(i, Handed::One(outcome))`
+/// with [`evaluate_with`]'s outcome.
+///
+/// `touchdown` is called once for each `i`, in increasing order; `result` covers every `i`
+/// once, in increasing order (a [`Handed::Four`] at `i` covers `i..i + 4`). Options that do
+/// not run in the lanes (see [`evaluate_each_with`]) give only [`Handed::One`].
+///
+/// ```
+/// use footstrike_model::{Body, Handed, ImpactOptions, Touchdown, evaluate_fours_with, evaluate_with};
+/// let body = Body::table_1();
+/// let tds: Vec<Touchdown> = (0..10)
+///     .map(|i| Touchdown::new([0.0, 0.0, 0.1, 0.2, 0.3], [4.0, -1.0, 0.0, 0.0, 0.0], i as f64 / 9.0))
+///     .collect();
+/// let options = ImpactOptions::PAPER;
+/// let mut ratios = vec![0.0; tds.len()];
+/// evaluate_fours_with(&body, &options, tds.len(), |i| tds[i], |i, handed| match handed {
+///     Handed::Four(f) => ratios[i..i + 4].copy_from_slice(&f.cmske_ratio),
+///     Handed::One(r) => ratios[i] = r.unwrap().report.cmske_ratio,
+/// });
+/// let want = evaluate_with(&body, &tds[3], &options).unwrap().report.cmske_ratio;
+/// assert_eq!(ratios[3], want);
+/// ```
+#[inline]
+pub fn evaluate_fours_with<T, R>(
+    body: &Body,
+    options: &ImpactOptions,
+    n: usize,
+    touchdown: T,
+    result: R,
+) where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Handed<'_>),
+{
+    evaluate_fours_with_via(CodePath::Detected, body, options, n, touchdown, result);
+}
+
+/// [`evaluate_fours_with`] on a chosen code path; returns how many touchdowns came in
+/// [`Handed::Four`]s. For the tests.
+#[doc(hidden)]
+#[inline]
+pub fn evaluate_fours_with_via<T, R>(
+    path: CodePath,
+    body: &Body,
+    options: &ImpactOptions,
+    n: usize,
+    mut touchdown: T,
+    mut result: R,
+) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    R: FnMut(usize, Handed<'_>),
+{
+    if options.validate().is_err() || !starts_from_the_paper(options) {
+        for i in 0..n {
+            result(i, Handed::One(evaluate_with(body, &touchdown(i), options)));
+        }
+        return 0;
+    }
+    let mut handler = InFours {
+        body,
+        options,
+        result: &mut result,
+        fours: 0,
+    };
+    run_handler(path, body, n, &mut touchdown, &mut handler);
+    handler.fours
+}
+
+/// The handler of [`evaluate_fours_with`].
+struct InFours<'a, R> {
+    body: &'a Body,
+    options: &'a ImpactOptions,
+    result: &'a mut R,
+    /// Touchdowns handed over in fours.
+    fours: usize,
+}
+
+impl<R> Handler for InFours<'_, R>
+where
+    R: FnMut(usize, Handed<'_>),
+{
+    const TAKES_CHUNKS: bool = true;
+
+    /// [`with_paper_report`] in lanes: `friction_needed = |Lambda_t / Lambda_n|` where
+    /// `Lambda_n > 0`; every lane sticks without a floor friction, and with `mu` where
+    /// `Lambda_n > 0` and the need is at most `mu`. A chunk with a lane that fails a check or
+    /// slides goes lane by lane.
+    #[inline(always)]
+    fn chunk(&mut self, i: usize, c: &Chunk) -> bool {
+        let zero = F64x4::splat(0.0);
+        let normal = c.impulse[NORMAL];
+        let pressed = normal.gt(zero);
+        let need = (c.impulse[TANGENTIAL] / normal).abs();
+        let sticks = match self.options.friction {
+            None => c.ok,
+            Some(mu) => c.ok & pressed & need.le(F64x4::splat(mu)),
+        };
+        if !sticks.all() {
+            return false;
+        }
+        let four = FourReports {
+            qdot_plus: c.qdot_plus.map(|v| v.0),
+            kinetic_energy: c.kinetic_energy.0,
+            kinetic_energy_after: c.kinetic_energy_after.0,
+            cmske: c.cmske.0,
+            cmske_ratio: c.cmske_ratio.0,
+            effective_mass: c.effective_mass_matrix[1][1].0,
+            critical_friction: c.critical_friction.0,
+            impulse: c.impulse.map(|v| v.0),
+            friction_needed: F64x4::select(pressed, need, F64x4::splat(f64::NAN)).0,
+        };
+        (self.result)(i, Handed::Four(&four));
+        self.fours += LANES;
+        true
+    }
+
+    #[inline(always)]
+    fn one(&mut self, i: usize, td: &Touchdown, outcome: Result<ImpactReport, TouchdownError>) {
+        let outcome =
+            outcome.and_then(|report| with_paper_report(self.body, td, self.options, report));
+        (self.result)(i, Handed::One(outcome))
+    }
+}
+
+/// What [`each`] does with the chunks and the touchdowns it evaluates.
+trait Handler {
+    /// Whether [`Handler::chunk`] takes chunks whole (then a chunk it refuses, the rare case,
+    /// goes lane by lane in a loop, not in four inlined copies of [`Handler::one`]).
+    const TAKES_CHUNKS: bool;
+
+    /// Chunk `i..i + 4`, evaluated in the lanes: returns whether it was taken whole; if not,
+    /// [`each`] hands its touchdowns over one by one with [`Handler::one`].
+    fn chunk(&mut self, i: usize, chunk: &Chunk) -> bool;
+
+    /// Touchdown `i` with its outcome (its report from the lanes, or from [`evaluate`]).
+    fn one(&mut self, i: usize, td: &Touchdown, outcome: Result<ImpactReport, TouchdownError>);
+}
+
+/// The handler of [`evaluate_each`] and [`evaluate_each_with`]: every touchdown on its own.
+struct OneByOne<'a, R>(&'a mut R);
+
+impl<R> Handler for OneByOne<'_, R>
+where
+    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
+{
+    const TAKES_CHUNKS: bool = false;
+
+    #[inline(always)]
+    fn chunk(&mut self, _: usize, _: &Chunk) -> bool {
+        false
+    }
+
+    #[inline(always)]
+    fn one(&mut self, i: usize, td: &Touchdown, outcome: Result<ImpactReport, TouchdownError>) {
+        (self.0)(i, td, outcome)
+    }
+}
+
+/// [`each`] on `path`, every touchdown handed to `result` on its own.
 #[inline(always)]
 fn run<T, R>(path: CodePath, body: &Body, n: usize, touchdown: &mut T, mut result: R) -> usize
 where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
-    let result = &mut result;
+    run_handler(path, body, n, touchdown, &mut OneByOne(&mut result))
+}
+
+/// [`each`] on `path`: AVX2 where asked for and the CPU has it.
+#[inline(always)]
+fn run_handler<T, H>(
+    path: CodePath,
+    body: &Body,
+    n: usize,
+    touchdown: &mut T,
+    handler: &mut H,
+) -> usize
+where
+    T: FnMut(usize) -> Touchdown,
+    H: Handler,
+{
     #[cfg(target_arch = "x86_64")]
     if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (just checked).
-        return unsafe { each_avx2(body, n, touchdown, result) };
+        return unsafe { each_avx2(body, n, touchdown, handler) };
     }
     let _ = path;
-    each(body, n, touchdown, result)
+    each(body, n, touchdown, handler)
 }
 
 /// [`each`] compiled for AVX2.
@@ -244,21 +465,21 @@ where
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn each_avx2<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+unsafe fn each_avx2<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
 where
     T: FnMut(usize) -> Touchdown,
-    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
+    H: Handler,
 {
-    each(body, n, touchdown, result)
+    each(body, n, touchdown, handler)
 }
 
 /// The chunks, then the rest one by one; returns how many results came from the lanes.
-/// `result` gets each touchdown with its outcome.
+/// A chunk the handler does not take whole goes to it touchdown by touchdown.
 #[inline(always)]
-fn each<T, R>(body: &Body, n: usize, touchdown: &mut T, result: &mut R) -> usize
+fn each<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
 where
     T: FnMut(usize) -> Touchdown,
-    R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
+    H: Handler,
 {
     let k = Coefficients::of(body);
     let l_f = body.params().l_f;
@@ -272,6 +493,22 @@ where
             touchdown(i + 3),
         ];
         let chunk = Chunk::new(&k, l_f, &tds);
+        if H::TAKES_CHUNKS {
+            if !handler.chunk(i, &chunk) {
+                for (l, td) in tds.iter().enumerate() {
+                    if chunk.ok.lane(l) {
+                        in_lanes += 1;
+                        handler.one(i + l, td, Ok(chunk.report(l)));
+                    } else {
+                        handler.one(i + l, td, scalar(body, td));
+                    }
+                }
+            } else {
+                in_lanes += LANES;
+            }
+            i += LANES;
+            continue;
+        }
         // Lane by lane with constant lane numbers, so that each lane's values are register
         // extracts and the fields a caller does not read are dead code. Two calls rather than
         // one of a merged value: each is inlined on its own.
@@ -279,9 +516,9 @@ where
             ($l:expr) => {
                 if chunk.ok.lane($l) {
                     in_lanes += 1;
-                    result(i + $l, &tds[$l], Ok(chunk.report($l)));
+                    handler.one(i + $l, &tds[$l], Ok(chunk.report($l)));
                 } else {
-                    result(i + $l, &tds[$l], scalar(body, &tds[$l]));
+                    handler.one(i + $l, &tds[$l], scalar(body, &tds[$l]));
                 }
             };
         }
@@ -293,7 +530,7 @@ where
     }
     while i < n {
         let td = touchdown(i);
-        result(i, &td, evaluate(body, &td));
+        handler.one(i, &td, evaluate(body, &td));
         i += 1;
     }
     in_lanes

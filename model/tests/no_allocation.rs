@@ -8,8 +8,9 @@ use std::cell::Cell;
 use std::hint::black_box;
 
 use footstrike_model::{
-    Body, BodyParameters, ImpactMap, ImpactOptions, Landmarks, Touchdown, TouchdownError,
-    constraint_jacobian, evaluate, evaluate_each_with, evaluate_many, mass_matrix,
+    Body, BodyParameters, Handed, ImpactMap, ImpactOptions, Landmarks, Touchdown, TouchdownError,
+    constraint_jacobian, evaluate, evaluate_each_with, evaluate_fours_with, evaluate_many,
+    mass_matrix,
 };
 
 struct Counting;
@@ -118,7 +119,7 @@ fn batched_evaluation_does_not_allocate() {
         friction: Some(0.05),
         ..ImpactOptions::PAPER
     };
-    let (mut ok, mut slid) = (0, 0);
+    let (mut ok, mut slid, mut handed) = (0, 0, 0);
     let n = allocations_during(|| {
         evaluate_many(black_box(&body), black_box(&tds), &mut out);
         evaluate_each_with(
@@ -134,15 +135,31 @@ fn batched_evaluation_does_not_allocate() {
                 let _ = black_box(r);
             },
         );
+        for options in [ImpactOptions::PAPER, options] {
+            evaluate_fours_with(
+                black_box(&body),
+                black_box(&options),
+                tds.len(),
+                |i| tds[i],
+                |_, h| {
+                    handed += match &h {
+                        Handed::Four(_) => 4,
+                        Handed::One(_) => 1,
+                    };
+                    let _ = black_box(h);
+                },
+            );
+        }
     });
     assert_eq!(out.iter().filter(|r| r.is_ok()).count(), 50);
     assert_eq!(ok, 50);
+    assert_eq!(handed, 2 * tds.len());
     assert!(slid > 0, "no touchdown slid");
     assert_eq!(
         n,
         0,
         "{n} heap allocations in {} batched evaluations",
-        2 * tds.len()
+        4 * tds.len()
     );
 }
 

@@ -15,12 +15,18 @@
 //! the options that run in the lanes (the paper's, and the paper's with a floor friction,
 //! under which some touchdowns slide) and for those that go through `evaluate_with` one by one
 //! (locked joints, restitution, the foot-shank leg, invalid options).
+//!
+//! And `evaluate_fours_with`, for the same options: each field of every `Handed::Four`
+//! lane bit for bit `evaluate_with`'s (only touchdowns that stuck), every `Handed::One` its
+//! outcome, every touchdown covered once and in order, and the chunks of valid touchdowns do
+//! come in fours.
 
 use crate::util::Rng;
 use footstrike_model::{
-    Body, BodyParameters, CodePath, ImpactOptions, ImpactReport, Joint, LegModel, Touchdown,
-    TouchdownError, VariantReport, evaluate, evaluate_each, evaluate_each_via,
-    evaluate_each_with_via, evaluate_many, evaluate_many_with, evaluate_with,
+    Body, BodyParameters, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, Joint,
+    LegModel, Touchdown, TouchdownError, VariantReport, evaluate, evaluate_each, evaluate_each_via,
+    evaluate_each_with_via, evaluate_fours_with_via, evaluate_many, evaluate_many_with,
+    evaluate_with,
 };
 
 /// Table 1, or a random valid body (the test kit's ranges, centres of mass within 2-98 %).
@@ -419,4 +425,131 @@ fn batched_variants_are_evaluate_with_s_bit_for_bit() {
     }
     // The friction-limited cases did slide somewhere (the general map's part of the batch).
     assert!(slid > 100, "{slid} touchdowns slid");
+}
+
+/// Lane `l` of a [`FourReports`] against `evaluate_with`'s report of that touchdown, field
+/// by field as bits; the touchdown must have stuck.
+fn assert_four_lane(
+    i: usize,
+    td: &Touchdown,
+    options: &ImpactOptions,
+    want: &VariantOutcome,
+    f: &FourReports,
+    l: usize,
+) {
+    let want = match want {
+        Ok(v) => v,
+        Err(e) => panic!("touchdown {i} {td:?} {options:?}: evaluate_with {e:?}, handed in a four"),
+    };
+    let r = &want.report;
+    assert!(
+        !want.slid,
+        "touchdown {i} {td:?} {options:?}: slid, handed in a four"
+    );
+    assert_eq!(want.joint_impulse.map(f64::to_bits).as_slice(), &[0, 0]);
+    assert_eq!(want.slip_velocity.to_bits(), 0);
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let mut expected: Vec<f64> = r.qdot_plus.iter().copied().collect();
+    expected.extend([
+        r.kinetic_energy,
+        r.kinetic_energy_after,
+        r.cmske,
+        r.cmske_ratio,
+        r.effective_mass,
+        r.critical_friction,
+        r.impulse[0],
+        r.impulse[1],
+    ]);
+    let mut got: Vec<f64> = f.qdot_plus.iter().map(|c| c[l]).collect();
+    got.extend([
+        f.kinetic_energy[l],
+        f.kinetic_energy_after[l],
+        f.cmske[l],
+        f.cmske_ratio[l],
+        f.effective_mass[l],
+        f.critical_friction[l],
+        f.impulse[0][l],
+        f.impulse[1][l],
+    ]);
+    assert_eq!(
+        bits(&expected),
+        bits(&got),
+        "touchdown {i} {td:?} {options:?}:\nevaluate_with {want:?}\nfour lane {l} {f:?}"
+    );
+    match want.friction_needed {
+        Some(need) => assert_eq!(
+            need.to_bits(),
+            f.friction_needed[l].to_bits(),
+            "touchdown {i}"
+        ),
+        None => assert!(
+            f.friction_needed[l].is_nan(),
+            "touchdown {i}: no need, {f:?}"
+        ),
+    }
+}
+
+#[test]
+fn fours_are_evaluate_with_s_bit_for_bit() {
+    let mut rng = Rng(0xBB67_AE85_84CA_A73B);
+    let mut fours_seen = 0;
+    for (k, (options, in_lanes_expected)) in option_cases().into_iter().enumerate() {
+        let body = body(&mut rng, k % 3);
+        for n in [0, 1, 3, 4, 5, 8, 9, 4001] {
+            let tds: Vec<Touchdown> = (0..n).map(|_| touchdown(&mut rng, 0.05)).collect();
+            let want: Vec<VariantOutcome> = tds
+                .iter()
+                .map(|td| evaluate_with(&body, td, &options))
+                .collect();
+            for path in [CodePath::Detected, CodePath::Portable] {
+                let mut asked = 0;
+                let mut covered = 0;
+                let mut counted = 0;
+                let fours = evaluate_fours_with_via(
+                    path,
+                    &body,
+                    &options,
+                    n,
+                    |i| {
+                        assert_eq!(i, asked, "touchdowns are asked for in order, once each");
+                        asked += 1;
+                        tds[i]
+                    },
+                    |i, handed| {
+                        assert_eq!(i, covered, "results come in order, once each");
+                        match handed {
+                            Handed::Four(f) => {
+                                assert!(i + 4 <= n, "a four at {i} of {n}");
+                                for l in 0..4 {
+                                    assert_four_lane(
+                                        i + l,
+                                        &tds[i + l],
+                                        &options,
+                                        &want[i + l],
+                                        f,
+                                        l,
+                                    );
+                                }
+                                covered += 4;
+                                counted += 4;
+                            }
+                            Handed::One(r) => {
+                                assert_same_variant(i, &tds[i], &options, &want[i], &r);
+                                covered += 1;
+                            }
+                        }
+                    },
+                );
+                assert_eq!((asked, covered, fours), (n, n, counted), "{options:?}");
+                if !in_lanes_expected {
+                    assert_eq!(fours, 0, "{options:?}");
+                } else if options.friction.is_none() && n > 1000 {
+                    // 5% of the touchdowns are rejected: about 0.95^4 of the chunks are whole.
+                    assert!(fours * 100 > n * 70, "{fours} of {n} in fours, {options:?}");
+                }
+                fours_seen += fours;
+            }
+        }
+    }
+    assert!(fours_seen > 0);
 }
