@@ -6,7 +6,7 @@
 //! same units, with NaN in the rows that were rejected; the rejected rows' messages are kept
 //! apart, by row.
 
-use footstrike_model::{ImpactOptions, Touchdown};
+use footstrike_model::{FourReports, ImpactOptions, Touchdown};
 use footstrike_msgs::json::ResultFields;
 use footstrike_msgs::{ModelOptions, SourceId, TouchdownStateV2};
 use numpy::ndarray::Array2;
@@ -441,6 +441,34 @@ impl<'a> Rows<'a> {
             self.slid[k] = true;
         }
         self.ok[k] = true;
+    }
+
+    /// Sets rows `i..i + 4` (of the whole [`Columns`]), not set before, from four results
+    /// that came from the lanes together: the fields [`Rows::set`] writes for each, one store
+    /// of four per column (the four stuck: their variants' columns stay zero, none slid).
+    #[inline(always)]
+    pub fn set_four(&mut self, i: usize, f: &FourReports) {
+        let k = i - self.start;
+        let [qp, t, tp, tc, ratio, me, mu, imp, need, _, _] = &mut self.numbers;
+        let qp = &mut qp[k * 5..k * 5 + 20];
+        for l in 0..4 {
+            for (j, column) in f.qdot_plus.iter().enumerate() {
+                qp[l * 5 + j] = column[l];
+            }
+        }
+        t[k..k + 4].copy_from_slice(&f.kinetic_energy);
+        tp[k..k + 4].copy_from_slice(&f.kinetic_energy_after);
+        tc[k..k + 4].copy_from_slice(&f.cmske);
+        ratio[k..k + 4].copy_from_slice(&f.cmske_ratio);
+        me[k..k + 4].copy_from_slice(&f.effective_mass);
+        mu[k..k + 4].copy_from_slice(&f.critical_friction);
+        let imp = &mut imp[k * 2..k * 2 + 8];
+        for l in 0..4 {
+            imp[l * 2] = f.impulse[0][l];
+            imp[l * 2 + 1] = f.impulse[1][l];
+        }
+        need[k..k + 4].copy_from_slice(&f.friction_needed);
+        self.ok[k..k + 4].fill(true);
     }
 
     /// Row `i` has no result: NaN in every numeric field, not ok, not slid.

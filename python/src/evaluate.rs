@@ -1,7 +1,9 @@
 //! `evaluate`: the impact model over N touchdowns, on all cores, without the GIL.
 
 use footstrike::evaluation::{error_message, result_fields};
-use footstrike_model::{Body, TouchdownError, VariantReport, evaluate_each_with, evaluate_with};
+use footstrike_model::{
+    Body, Handed, TouchdownError, VariantReport, evaluate_fours_with, evaluate_with,
+};
 use footstrike_msgs::{JointSetting, LegSetting, ModelOptions};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -39,20 +41,24 @@ pub fn evaluate_rows(rows: Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(u
 }
 
 /// Evaluates the rows of one run; returns the messages of the rejected ones. Rows that share
-/// their options go through [`evaluate_each_with`] (four touchdowns at a time, the same bits
-/// as [`evaluate_with`] for each), rows with options of their own through [`evaluate_with`].
+/// their options go through [`evaluate_fours_with`] (four touchdowns at a time, the same bits
+/// as [`evaluate_with`] for each, written four rows at a time where all four stuck), rows with
+/// options of their own through [`evaluate_with`].
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
     let (start, len) = (rows.start(), rows.len());
     match inputs.shared_impact_options() {
-        Some(options) => evaluate_each_with(
+        Some(options) => evaluate_fours_with(
             body,
             &options,
             len,
             #[inline(always)]
             |k| inputs.touchdown(start + k),
             #[inline(always)]
-            |k, outcome| put(rows, &mut errors, start + k, outcome),
+            |k, handed| match handed {
+                Handed::Four(four) => rows.set_four(start + k, four),
+                Handed::One(outcome) => put(rows, &mut errors, start + k, outcome),
+            },
         ),
         None => {
             for i in start..start + len {
