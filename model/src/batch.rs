@@ -240,15 +240,15 @@ pub struct FourReports {
     pub kinetic_energy: [f64; 4],
     /// `T+` after it, J.
     pub kinetic_energy_after: [f64; 4],
-    /// `T_c = T - T+`, the CMSKE (eq. 12), J.
+    /// `T_c = T - T+`, the CMSKE (eq. 13), J.
     pub cmske: [f64; 4],
     /// `T_c / T`.
     pub cmske_ratio: [f64; 4],
-    /// `m_e`, the vertical effective mass (entry `[1][1]` of `M_e`, eq. 11), kg.
+    /// `m_e`, the `y_A` diagonal entry of `M_e = P_c^T M P_c`, kg.
     pub effective_mass: [f64; 4],
-    /// `mu_c` (eq. 13).
+    /// `mu_c` (eq. 12).
     pub critical_friction: [f64; 4],
-    /// The contact impulse `Lambda = [tangential, normal]` (eq. 6), N s, `[component][lane]`.
+    /// The contact impulse `Lambda = [tangential, normal]`, N s, `[component][lane]`.
     pub impulse: [[f64; 4]; 2],
     /// [`VariantReport::friction_needed`], NaN where it is `None` (`Lambda_n <= 0`).
     pub friction_needed: [f64; 4],
