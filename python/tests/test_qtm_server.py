@@ -10,11 +10,15 @@ import asyncio
 import math
 import os
 import subprocess
-import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser, as the package tomli
+    import tomli as tomllib
 
 if os.environ.get("CI"):
     import qtm_rt  # .ci/run installs it: a skip there would hide the check
