@@ -7,6 +7,7 @@ import math
 import re
 import subprocess
 
+import numpy as np
 import pytest
 
 import footstrike
@@ -66,6 +67,26 @@ def test_the_subjects_body_by_default():
     r = footstrike.evaluate(first["q"], first["qdot"], first["strike_index"], body=own)
     assert r["cmske_ratio"] == default[0]["cmske_ratio"]
     assert not math.isnan(r["effective_mass"])
+
+
+@pytest.mark.parametrize("manifest", TRIALS, ids=[p.stem for p in TRIALS])
+def test_a_recorded_trials_states_through_evaluate_give_its_results(manifest):
+    # Every touchdown of a real recording at once: the batched model (four rows at a time)
+    # gives each one the bits of the replay's own evaluation, with the subject's body.
+    text = manifest.read_text()
+    mass, height = (float(re.search(rf"^{k} = ([0-9.]+)", text, re.M)[1]) for k in ("mass_kg", "height_m"))
+    own = footstrike.Body.scaled_to(mass, height)
+    tds = [t for t in footstrike.read_trial(manifest) if "state" in t]
+    assert len(tds) >= 4
+    q = np.array([t["state"]["q"] for t in tds])
+    qdot = np.array([t["state"]["qdot"] for t in tds])
+    s = np.array([t["state"]["strike_index"] for t in tds])
+    r = footstrike.evaluate(q, qdot, s, body=own)
+    for i, t in enumerate(tds):
+        assert r["status"][i] == t["status"], i
+        for key in footstrike.RESULT_KEYS:
+            got, want = np.asarray(r[key][i], dtype=np.float64), np.asarray(t[key], dtype=np.float64)
+            assert (got.view(np.uint64) == want.view(np.uint64)).all(), (i, key, got, want)
 
 
 def test_a_missing_manifest_is_a_trial_error(tmp_path):
