@@ -163,7 +163,7 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, Result<VariantReport, TouchdownError>),
 {
-    if options.validate().is_err() || !starts_from_the_paper(options) {
+    if !runs_in_lanes(options) {
         for i in 0..n {
             result(i, evaluate_with(body, &touchdown(i), options));
         }
@@ -321,7 +321,7 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, Handed<'_>),
 {
-    if options.validate().is_err() || !starts_from_the_paper(options) {
+    if !runs_in_lanes(options) {
         for i in 0..n {
             result(i, Handed::One(evaluate_with(body, &touchdown(i), options)));
         }
@@ -391,6 +391,12 @@ where
             outcome.and_then(|report| with_paper_report(self.body, td, self.options, report));
         (self.result)(i, Handed::One(outcome))
     }
+}
+
+/// Whether touchdowns with `options` run in the lanes: valid options for which
+/// [`evaluate_with`] starts from the paper's report (see [`evaluate_each_with`]).
+fn runs_in_lanes(options: &ImpactOptions) -> bool {
+    options.validate().is_ok() && starts_from_the_paper(options)
 }
 
 /// What [`each`] does with the chunks and the touchdowns it evaluates.
@@ -493,25 +499,8 @@ where
             touchdown(i + 3),
         ];
         let chunk = Chunk::new(&k, l_f, &tds);
-        if H::TAKES_CHUNKS {
-            if !handler.chunk(i, &chunk) {
-                for (l, td) in tds.iter().enumerate() {
-                    if chunk.ok.lane(l) {
-                        in_lanes += 1;
-                        handler.one(i + l, td, Ok(chunk.report(l)));
-                    } else {
-                        handler.one(i + l, td, scalar(body, td));
-                    }
-                }
-            } else {
-                in_lanes += LANES;
-            }
-            i += LANES;
-            continue;
-        }
-        // Lane by lane with constant lane numbers, so that each lane's values are register
-        // extracts and the fields a caller does not read are dead code. Two calls rather than
-        // one of a merged value: each is inlined on its own.
+        // Lane `l` on its own: its report from the lanes, or from `evaluate` if it failed a
+        // check. Two calls rather than one of a merged value: each is inlined on its own.
         macro_rules! hand_over {
             ($l:expr) => {
                 if chunk.ok.lane($l) {
@@ -522,6 +511,21 @@ where
                 }
             };
         }
+        if H::TAKES_CHUNKS {
+            if handler.chunk(i, &chunk) {
+                in_lanes += LANES;
+            } else {
+                // A loop, the rare case: one copy of the hand-over, not four inlined ones.
+                #[allow(clippy::needless_range_loop)]
+                for l in 0..LANES {
+                    hand_over!(l);
+                }
+            }
+            i += LANES;
+            continue;
+        }
+        // Lane by lane with constant lane numbers, so that each lane's values are register
+        // extracts and the fields a caller does not read are dead code.
         hand_over!(0);
         hand_over!(1);
         hand_over!(2);
