@@ -96,7 +96,6 @@ _SCALAR_KEYS = tuple(
 )
 
 
-_STATUS = np.array(["ok", "error"])
 
 
 def _options(function: str, options: dict[str, Any]) -> tuple[Any, ...]:
@@ -157,7 +156,7 @@ def _result(raw: dict[str, Any], single: bool) -> dict[str, Any]:
     error = np.empty(n, dtype=object)  # every element None
     for i, message in raw["errors"].items():
         error[i] = message
-    status = _STATUS.take(np.logical_not(raw["ok"]).view(np.uint8))
+    status = raw["status"].view(np.dtype("U5"))  # "ok" or "error", written by the native part
     out: dict[str, Any] = {key: raw[key] for key in RESULT_KEYS}
     out["status"] = status
     out["error"] = error

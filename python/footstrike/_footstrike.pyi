@@ -113,12 +113,15 @@ def evaluate(
     leg: str,
     restitution: npt.NDArray[np.float64],
     friction: npt.NDArray[np.float64] | None,
+    fill: tuple[float, int] | None = None,
 ) -> dict[str, Any]:
     """Raw result columns for (N, 5), (N, 5), (N,) float64 C-contiguous inputs and the model
     options (``restitution`` and ``friction`` of shape (N,); N may be 1 for an input shared
-    by all rows): ``rows``, the result fields as arrays with NaN in rejected rows, ``ok``
-    (bool, N) and ``errors`` (``{row: message}``). The GIL is released while the rows are
-    evaluated, on all cores for large N. Use ``footstrike.evaluate``."""
+    by all rows): ``rows``, the result fields as arrays with NaN in rejected rows,
+    ``status`` (uint32, 5 N code points: ``status.view("U5")`` is ``"ok"`` or ``"error"`` per
+    row) and ``errors`` (``{row: message}``). The GIL is released while the rows are
+    evaluated, on all cores for large N. ``fill`` (for tests): start the result buffers with
+    this number and code point instead of uninitialised. Use ``footstrike.evaluate``."""
 
 def read_trial(
     manifest_path: str | PathLike[str], body: Body | None = None

@@ -161,6 +161,26 @@ const WIDTHS: [(&str, usize); 11] = [
     ("slip_velocity", 1),
 ];
 
+/// Numbers a row, over all columns of [`WIDTHS`].
+const ROW_WIDTH: usize = {
+    let mut sum = 0;
+    let mut c = 0;
+    while c < WIDTHS.len() {
+        sum += WIDTHS[c].1;
+        c += 1;
+    }
+    sum
+};
+
+/// Code points of a row's status: numpy's `U5`, the length of `"error"`.
+pub const STATUS_WIDTH: usize = 5;
+
+/// `"ok"` as a `U5` element (UCS-4, padded with NUL).
+const OK: [u32; STATUS_WIDTH] = ['o' as u32, 'k' as u32, 0, 0, 0];
+
+/// `"error"` as a `U5` element.
+const ERROR: [u32; STATUS_WIDTH] = ['e' as u32, 'r' as u32, 'r' as u32, 'o' as u32, 'r' as u32];
+
 /// One column per result field of `footstrike eval`'s output line, `rows` rows, in the same
 /// units; a rejected row has NaN in its numeric fields and its message kept apart. A row the
 /// model evaluated whose `friction_needed` is `null` in `eval`'s line (the sticking impulse
@@ -173,7 +193,8 @@ pub struct Columns {
     /// The columns of [`WIDTHS`], in its order.
     numbers: [Vec<f64>; 11],
     slid: Vec<bool>,
-    ok: Vec<bool>,
+    /// [`STATUS_WIDTH`] code points a row, [`OK`] or [`ERROR`].
+    status: Vec<u32>,
     /// `(row, message)` of every row that has no result, in row order.
     errors: Vec<(usize, String)>,
 }
@@ -187,7 +208,7 @@ impl Columns {
             rows,
             numbers: WIDTHS.map(|(_, k)| vec![0.0; rows * k]),
             slid: vec![false; rows],
-            ok: vec![false; rows],
+            status: vec![0; rows * STATUS_WIDTH],
             errors: Vec::new(),
         }
     }
@@ -199,7 +220,7 @@ impl Columns {
             start: 0,
             numbers: [a, b, c, d, e, f, g, h, i, j, k].map(|v| v.as_mut_slice()),
             slid: &mut self.slid,
-            ok: &mut self.ok,
+            status: &mut self.status,
         }
     }
 
@@ -226,7 +247,8 @@ impl Columns {
     }
 
     /// The columns as a dict of numpy arrays (`qdot_plus` N x 5, `impulse` and
-    /// `joint_impulse` N x 2, the others N), plus `ok` (bool, N) and `errors`
+    /// `joint_impulse` N x 2, the others N), plus `status` (`uint32`, [`STATUS_WIDTH`] N code
+    /// points, a `U5` array of `"ok"` and `"error"` as a view) and `errors`
     /// (`{row: message}`), for the Python side to shape.
     pub fn into_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -244,26 +266,26 @@ impl Columns {
             &d,
             n,
             PyArray1::from_vec(py, self.slid),
-            PyArray1::from_vec(py, self.ok),
+            PyArray1::from_vec(py, self.status),
             self.errors,
         )?;
         Ok(d)
     }
 }
 
-/// Adds the row count, `slid`, `ok` and the messages of the rejected rows to a dict of
+/// Adds the row count, `slid`, `status` and the messages of the rejected rows to a dict of
 /// result columns.
 fn finish_dict<'py>(
     d: &Bound<'py, PyDict>,
     rows: usize,
     slid: Bound<'py, PyArray1<bool>>,
-    ok: Bound<'py, PyArray1<bool>>,
+    status: Bound<'py, PyArray1<u32>>,
     messages: Vec<(usize, String)>,
 ) -> PyResult<()> {
     let py = d.py();
     d.set_item("rows", rows)?;
     d.set_item("slid", slid)?;
-    d.set_item("ok", ok)?;
+    d.set_item("status", status)?;
     let errors = PyDict::new(py);
     for (i, message) in messages {
         errors.set_item(i, message)?;
@@ -272,30 +294,52 @@ fn finish_dict<'py>(
     Ok(())
 }
 
-/// The result columns in memory numpy allocated: every numeric column a view of one zeroed
-/// `float64` buffer, back to back in the order of [`WIDTHS`], and the two `bool` columns.
+/// The result columns in memory numpy allocated: every numeric column a view of one
+/// `float64` buffer, back to back in the order of [`WIDTHS`], the status code points in a
+/// buffer of their own, and the `slid` column.
 ///
 /// One large buffer from numpy's allocator gets transparent huge pages where the kernel
 /// offers them (numpy advises them for arrays of 4 MiB and more), so first writing the
 /// output (17 values a row, 13.6 MB for 100 000 rows) takes a few page faults instead of one
 /// per 4 KiB; with a column per allocation, faulting the fresh pages in took about as long as
-/// evaluating the rows.
+/// evaluating the rows. The numbers and the status are not initialised: [`Rows`] writes every
+/// value of every row it sets (zeroing 13.6 MB on the calling thread, where the allocator
+/// hands back memory it had, took longer than writing the results on two cores), and every
+/// row is set before the columns reach Python. `slid` starts `false` (0.1 MB).
 pub struct NumpyColumns<'py> {
     rows: usize,
     numbers: Bound<'py, PyArray1<f64>>,
     slid: Bound<'py, PyArray1<bool>>,
-    ok: Bound<'py, PyArray1<bool>>,
+    status: Bound<'py, PyArray1<u32>>,
 }
 
 impl<'py> NumpyColumns<'py> {
-    /// `rows` rows, all fields zero (not yet set).
+    /// `rows` rows, their numbers and status not yet written.
     pub fn new(py: Python<'py>, rows: usize) -> Self {
-        let width: usize = WIDTHS.iter().map(|w| w.1).sum();
+        // SAFETY: f64 and u32 are plain values; every element is written (by `Rows`) before
+        // the arrays are handed to Python (`into_py`), and none is read before.
+        let (numbers, status) = unsafe {
+            (
+                PyArray1::new(py, rows * ROW_WIDTH, false),
+                PyArray1::new(py, rows * STATUS_WIDTH, false),
+            )
+        };
         NumpyColumns {
             rows,
-            numbers: PyArray1::zeros(py, rows * width, false),
+            numbers,
             slid: PyArray1::zeros(py, rows, false),
-            ok: PyArray1::zeros(py, rows, false),
+            status,
+        }
+    }
+
+    /// [`NumpyColumns::new`] with every number `number` and every status code point `code`
+    /// instead of uninitialised: a value still there once the rows are set is one no row wrote.
+    pub fn filled(py: Python<'py>, rows: usize, number: f64, code: u32) -> Self {
+        NumpyColumns {
+            rows,
+            numbers: PyArray1::from_vec(py, vec![number; rows * ROW_WIDTH]),
+            slid: PyArray1::zeros(py, rows, false),
+            status: PyArray1::from_vec(py, vec![code; rows * STATUS_WIDTH]),
         }
     }
 
@@ -305,11 +349,11 @@ impl<'py> NumpyColumns<'py> {
         // SAFETY: the three arrays were created by `new` and have not been handed to Python
         // yet: no other reference to their data exists while the returned `Rows` (which
         // borrows `self` mutably) lives.
-        let (numbers, slid, ok) = unsafe {
+        let (numbers, slid, status) = unsafe {
             (
                 self.numbers.as_slice_mut().map_err(not_contiguous)?,
                 self.slid.as_slice_mut().map_err(not_contiguous)?,
-                self.ok.as_slice_mut().map_err(not_contiguous)?,
+                self.status.as_slice_mut().map_err(not_contiguous)?,
             )
         };
         let mut columns: [&mut [f64]; 11] = Default::default();
@@ -323,7 +367,7 @@ impl<'py> NumpyColumns<'py> {
             start: 0,
             numbers: columns,
             slid,
-            ok,
+            status,
         })
     }
 
@@ -346,7 +390,7 @@ impl<'py> NumpyColumns<'py> {
             }
             start = end;
         }
-        finish_dict(&d, n, self.slid, self.ok, errors)?;
+        finish_dict(&d, n, self.slid, self.status, errors)?;
         Ok(d)
     }
 }
@@ -358,7 +402,8 @@ pub struct Rows<'a> {
     start: usize,
     numbers: [&'a mut [f64]; 11],
     slid: &'a mut [bool],
-    ok: &'a mut [bool],
+    /// [`STATUS_WIDTH`] code points a row.
+    status: &'a mut [u32],
 }
 
 impl<'a> Rows<'a> {
@@ -369,7 +414,7 @@ impl<'a> Rows<'a> {
 
     /// The number of rows of this run.
     pub fn len(&self) -> usize {
-        self.ok.len()
+        self.slid.len()
     }
 
     /// The first `at` rows and the rest.
@@ -382,19 +427,19 @@ impl<'a> Rows<'a> {
             tail[c] = t;
         }
         let (slid0, slid1) = self.slid.split_at_mut(at);
-        let (ok0, ok1) = self.ok.split_at_mut(at);
+        let (status0, status1) = self.status.split_at_mut(at * STATUS_WIDTH);
         (
             Rows {
                 start: self.start,
                 numbers: head,
                 slid: slid0,
-                ok: ok0,
+                status: status0,
             },
             Rows {
                 start: self.start + at,
                 numbers: tail,
                 slid: slid1,
-                ok: ok1,
+                status: status1,
             },
         )
     }
@@ -428,28 +473,19 @@ impl<'a> Rows<'a> {
         mu[k] = r.critical_friction;
         imp[k * 2..k * 2 + 2].copy_from_slice(&r.impulse);
         need[k] = r.friction_needed.unwrap_or(f64::NAN);
-        // The variants' columns are zero for the paper's model: a row writes them only where
-        // it differs from the zero they start with (bit for bit, so a -0.0 is written), and
-        // their pages stay untouched while no row does.
-        if r.joint_impulse.map(f64::to_bits) != [0; 2] {
-            joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
-        }
-        if r.slip_velocity.to_bits() != 0 {
-            slip[k] = r.slip_velocity;
-        }
-        if r.slid {
-            self.slid[k] = true;
-        }
-        self.ok[k] = true;
+        joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
+        slip[k] = r.slip_velocity;
+        self.slid[k] = r.slid;
+        self.status[k * STATUS_WIDTH..(k + 1) * STATUS_WIDTH].copy_from_slice(&OK);
     }
 
     /// Sets rows `i..i + 4` (of the whole [`Columns`]), not set before, from four results
     /// that came from the lanes together: the fields [`Rows::set`] writes for each, one store
-    /// of four per column (the four stuck: their variants' columns stay zero, none slid).
+    /// of four per column (the four stuck: their variants' columns are zero, none slid).
     #[inline(always)]
     pub fn set_four(&mut self, i: usize, f: &FourReports) {
         let k = i - self.start;
-        let [qp, t, tp, tc, ratio, me, mu, imp, need, _, _] = &mut self.numbers;
+        let [qp, t, tp, tc, ratio, me, mu, imp, need, joint, slip] = &mut self.numbers;
         let qp = &mut qp[k * 5..k * 5 + 20];
         for l in 0..4 {
             for (j, column) in f.qdot_plus.iter().enumerate() {
@@ -468,7 +504,14 @@ impl<'a> Rows<'a> {
             imp[l * 2 + 1] = f.impulse[1][l];
         }
         need[k..k + 4].copy_from_slice(&f.friction_needed);
-        self.ok[k..k + 4].fill(true);
+        joint[k * 2..k * 2 + 8].fill(0.0);
+        slip[k..k + 4].fill(0.0);
+        self.slid[k..k + 4].fill(false);
+        for status in
+            self.status[k * STATUS_WIDTH..(k + 4) * STATUS_WIDTH].chunks_exact_mut(STATUS_WIDTH)
+        {
+            status.copy_from_slice(&OK);
+        }
     }
 
     /// Row `i` has no result: NaN in every numeric field, not ok, not slid.
@@ -479,6 +522,6 @@ impl<'a> Rows<'a> {
             column[k * w..k * w + w].fill(f64::NAN);
         }
         self.slid[k] = false;
-        self.ok[k] = false;
+        self.status[k * STATUS_WIDTH..(k + 1) * STATUS_WIDTH].copy_from_slice(&ERROR);
     }
 }

@@ -177,8 +177,11 @@ impl<'py> OptionArgs<'py> {
 /// The native `evaluate`: `q`, `qdot` (N x 5 or 1 x 5, float64, C-contiguous), the strike
 /// index (N or 1) and the model options to raw result columns (see [`NumpyColumns::into_py`]);
 /// `footstrike.evaluate` shapes them. The GIL is released while the rows are evaluated.
+///
+/// `fill` (`(number, code point)`, for the tests) starts the result buffers with those values
+/// instead of uninitialised, so that a value no row wrote shows.
 #[pyfunction]
-#[pyo3(signature = (q, qdot, strike_index, body, ankle, knee, leg, restitution, friction))]
+#[pyo3(signature = (q, qdot, strike_index, body, ankle, knee, leg, restitution, friction, fill=None))]
 #[allow(clippy::too_many_arguments)] // the Python signature, one argument per model option
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -191,6 +194,7 @@ pub fn evaluate<'py>(
     leg: String,
     restitution: PyReadonlyArray1<'py, f64>,
     friction: Option<PyReadonlyArray1<'py, f64>>,
+    fill: Option<(f64, u32)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let body = body.map_or_else(Body::table_1, |b| b.body);
     let options = OptionArgs {
@@ -201,7 +205,10 @@ pub fn evaluate<'py>(
         friction,
     };
     let inputs = inputs(&q, &qdot, &strike_index, &options)?;
-    let mut columns = NumpyColumns::new(py, inputs.rows());
+    let mut columns = match fill {
+        None => NumpyColumns::new(py, inputs.rows()),
+        Some((number, code)) => NumpyColumns::filled(py, inputs.rows(), number, code),
+    };
     let rows = columns.rows_mut()?;
     let errors = py.detach(|| evaluate_rows(rows, &inputs, &body));
     columns.into_py(errors)

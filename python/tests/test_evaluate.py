@@ -112,6 +112,37 @@ def test_rows_equal_eval_bit_for_bit(footstrike_bin, n):
     assert list(np.flatnonzero(result["status"] == "error")) == [3, 4, 7, 11]
 
 
+#: A NaN whose payload no computation gives: a number still carrying it was never written.
+UNWRITTEN = 0x7FF8_DEAD_BEEF_0001
+
+#: A code point that is not one: a status element still carrying it was never written.
+UNWRITTEN_CODE = 0xFFFF_FFFF
+
+
+@pytest.mark.parametrize("options", [{}, *VARIANTS], ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) or "paper")
+@pytest.mark.parametrize("n", [1, 7, 50, 20_001])
+def test_every_value_of_every_row_is_written(options, n):
+    # The native result buffers start uninitialised and every row writes all of its values:
+    # filled with an UNWRITTEN mark instead, none may be left, for rows evaluated four at a
+    # time, one at a time (the tail, the variants), rejected rows, on the serial and the
+    # parallel path; and the result is the one from uninitialised buffers.
+    q, qdot, s = touchdowns(n, seed=n + 7)
+    if n >= 12:
+        q, qdot, s = with_bad_rows(q, qdot, s)
+    ankle, knee, leg, restitution, friction = footstrike._options("evaluate", options)
+    args = (q, qdot, s, None, ankle, knee, leg, restitution, friction)
+    marked = footstrike._native.evaluate(*args, (np.uint64(UNWRITTEN).view(np.float64), UNWRITTEN_CODE))
+    plain = footstrike._native.evaluate(*args)
+    assert marked["status"].shape == (5 * n,)
+    assert not (marked["status"] == UNWRITTEN_CODE).any()
+    for key in ("qdot_plus", "impulse", "joint_impulse", *SCALARS):
+        assert not (bits(marked[key]) == UNWRITTEN).any(), key
+        assert (bits(marked[key]) == bits(plain[key])).all(), key
+    assert (marked["status"] == plain["status"]).all()
+    status = footstrike.evaluate(q, qdot, s, **options)["status"]
+    assert set(status) <= {"ok", "error"} and (status == "ok").sum() >= n - 4
+
+
 def test_bad_rows_give_their_error_and_the_others_their_results():
     q, qdot, s = touchdowns(6, seed=1)
     s[1] = 1.5
