@@ -346,7 +346,7 @@ impl<'py> NumpyColumns<'py> {
     /// All rows, writable, as one [`Rows`] starting at row 0.
     pub fn rows_mut(&mut self) -> PyResult<Rows<'_>> {
         let not_contiguous = |e| pyo3::exceptions::PyRuntimeError::new_err(format!("{e}"));
-        // SAFETY: the three arrays were created by `new` and have not been handed to Python
+        // SAFETY: the three arrays were created by `new` or `filled` and have not been handed to Python
         // yet: no other reference to their data exists while the returned `Rows` (which
         // borrows `self` mutably) lives.
         let (numbers, slid, status) = unsafe {
