@@ -96,8 +96,6 @@ _SCALAR_KEYS = tuple(
 )
 
 
-
-
 def _options(function: str, options: dict[str, Any]) -> tuple[Any, ...]:
     """The model options as the native functions take them: ``ankle``, ``knee``, ``leg``
     (str), ``restitution`` ((1,) or (N,) float64) and ``friction`` (the same, or ``None``).
