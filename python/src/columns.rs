@@ -476,7 +476,7 @@ impl<'a> Rows<'a> {
         joint[k * 2..k * 2 + 2].copy_from_slice(&r.joint_impulse);
         slip[k] = r.slip_velocity;
         self.slid[k] = r.slid;
-        self.status[k * STATUS_WIDTH..(k + 1) * STATUS_WIDTH].copy_from_slice(&OK);
+        self.set_status(k, 1, &OK);
     }
 
     /// Sets rows `i..i + 4` (of the whole [`Columns`]), not set before, from four results
@@ -507,11 +507,7 @@ impl<'a> Rows<'a> {
         joint[k * 2..k * 2 + 8].fill(0.0);
         slip[k..k + 4].fill(0.0);
         self.slid[k..k + 4].fill(false);
-        for status in
-            self.status[k * STATUS_WIDTH..(k + 4) * STATUS_WIDTH].chunks_exact_mut(STATUS_WIDTH)
-        {
-            status.copy_from_slice(&OK);
-        }
+        self.set_status(k, 4, &OK);
     }
 
     /// Row `i` has no result: NaN in every numeric field, not ok, not slid.
@@ -522,6 +518,15 @@ impl<'a> Rows<'a> {
             column[k * w..k * w + w].fill(f64::NAN);
         }
         self.slid[k] = false;
-        self.status[k * STATUS_WIDTH..(k + 1) * STATUS_WIDTH].copy_from_slice(&ERROR);
+        self.set_status(k, 1, &ERROR);
+    }
+
+    /// The status of the `count` rows from `k` (of this run) on: `code` each.
+    #[inline(always)]
+    fn set_status(&mut self, k: usize, count: usize, code: &[u32; STATUS_WIDTH]) {
+        let rows = &mut self.status[k * STATUS_WIDTH..(k + count) * STATUS_WIDTH];
+        for status in rows.chunks_exact_mut(STATUS_WIDTH) {
+            status.copy_from_slice(code);
+        }
     }
 }
