@@ -69,8 +69,16 @@ fn the_daemon_answers_a_touchdown_whose_event_came_first_without_waiting_for_its
 }
 
 /// A daemon stand-in that answers readiness probes normally (publish, then notify) and
-/// touchdowns in the tunnel's order (notify, then publish `SAMPLE_DELAY` later).
-fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Receiver<()>) {
+/// touchdowns in the tunnel's order (notify, then publish `SAMPLE_DELAY` later). With
+/// `stray`, the last probe's answer is published again right after a touchdown's event, as
+/// a probe sent twice is answered twice: the wake-up that takes the stray sample has taken
+/// the touchdown's event with it.
+fn event_first_daemon(
+    prefix: String,
+    stray: bool,
+    ready: mpsc::Sender<()>,
+    stop: mpsc::Receiver<()>,
+) {
     let node = node();
     let ports = DaemonPorts::open(
         &node,
@@ -86,6 +94,7 @@ fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Recei
     // The client's own result service, opened on its first message as the daemon does.
     let names = ServiceNames::new(&prefix);
     let mut own = None;
+    let mut last_pong = None;
     while stop.try_recv().is_err() {
         let _ = ports
             .v2
@@ -108,8 +117,12 @@ fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Recei
             if state.body_id == PING_BODY_ID {
                 publisher.send_copy(result).expect("pong");
                 notifier.notify().expect("notify");
+                last_pong = Some(result);
             } else {
                 notifier.notify().expect("notify");
+                if let Some(pong) = last_pong.filter(|_| stray) {
+                    publisher.send_copy(pong).expect("stray pong");
+                }
                 thread::sleep(SAMPLE_DELAY);
                 publisher.send_copy(result).expect("result");
             }
@@ -119,12 +132,23 @@ fn event_first_daemon(prefix: String, ready: mpsc::Sender<()>, stop: mpsc::Recei
 
 #[test]
 fn the_client_takes_a_result_whose_event_came_first_without_waiting_for_its_timeout() {
-    let prefix = unique_prefix("event-first-client");
+    client_takes_late_results("event-first-client", false);
+}
+
+#[test]
+fn the_client_takes_a_result_whose_event_came_first_with_another_sample() {
+    client_takes_late_results("event-first-stray", true);
+}
+
+/// [`ROUNDS`] round trips of a real client against [`event_first_daemon`], each answered
+/// well before the client's timeout.
+fn client_takes_late_results(name: &str, stray: bool) {
+    let prefix = unique_prefix(name);
     let (ready_tx, ready_rx) = mpsc::channel();
     let (stop_tx, stop_rx) = mpsc::channel();
     let stand_in = {
         let prefix = prefix.clone();
-        thread::spawn(move || event_first_daemon(prefix, ready_tx, stop_rx))
+        thread::spawn(move || event_first_daemon(prefix, stray, ready_tx, stop_rx))
     };
     ready_rx.recv().expect("stand-in started");
     let mut client = Client::builder(&prefix)

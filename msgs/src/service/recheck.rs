@@ -12,10 +12,17 @@
 //! capped at [`Recheck::FIRST`], then twice that, and so on up to [`Recheck::LAST`] (about
 //! 51 ms in all over 10 waits); then waiting on events alone (and any periodic tick) resumes.
 //! Data found ends the re-checks at once. A receiver that awaits data it was told of (a client
-//! with results in flight) keeps re-checking at the last interval instead
-//! ([`Recheck::record_awaiting`]). On one host the re-checks cost a few extra
-//! wake-ups after an event whose sample an earlier receive already took, and nothing
-//! while data flows.
+//! with results in flight) keeps re-checking at the last interval instead, and data found
+//! while it still awaits more starts them again ([`Recheck::record_awaiting`]): events of
+//! one listener coalesce, so the wake-up that brought one sample (another result, a repeated
+//! readiness answer) may have taken the event of a sample still on its way. On one host the
+//! re-checks cost a few extra wake-ups after an event whose sample an earlier receive already
+//! took, and nothing while data flows.
+//!
+//! What does not hold: a receiver that does not know what is on its way (the daemon) ends the
+//! re-checks at the first data it finds. A touchdown whose early event came in the wake-up
+//! that found another client's touchdown is answered at the daemon's next wake-up: the next
+//! event, or at the latest its housekeeping tick (1 s).
 
 use std::time::Duration;
 
@@ -55,15 +62,22 @@ impl Recheck {
         };
     }
 
-    /// As [`Recheck::record`], for a receiver that knows data is on its way (a client with
-    /// results in flight): once started, the re-checks do not end after [`Recheck::LAST`] but
-    /// go on at that interval until data is found. A sample that arrives long after its event
-    /// (a loaded machine, a slow tunnel) is then still picked up within [`Recheck::LAST`]
-    /// instead of at the caller's timeout.
+    /// As [`Recheck::record`], for a receiver that knows data is still on its way after this
+    /// wake-up (a client with results in flight once it has taken what arrived): once
+    /// started, the re-checks do not end after [`Recheck::LAST`] but go on at that interval,
+    /// and data found starts them again at [`Recheck::FIRST`] instead of ending them (the
+    /// event of the data still awaited may have come with this wake-up's). A sample that
+    /// arrives long after its event (a loaded machine, a slow tunnel) is then still picked up
+    /// within [`Recheck::LAST`] instead of at the caller's timeout. Before any event or data,
+    /// nothing is due.
     pub fn record_awaiting(&mut self, by_event: bool, found: bool) {
+        if found {
+            self.next = Some(Self::FIRST);
+            return;
+        }
         let was = self.next;
         self.record(by_event, found);
-        if self.next.is_none() && was.is_some() && !found {
+        if self.next.is_none() && was.is_some() {
             self.next = Some(Self::LAST);
         }
     }
@@ -129,7 +143,26 @@ mod tests {
             r.record_awaiting(false, false);
         }
         assert_eq!(r.pending(), Some(Recheck::LAST));
-        r.record_awaiting(false, true);
+        r.record(false, true); // the awaited data, nothing more in flight
+        assert_eq!(r.pending(), None);
+    }
+
+    #[test]
+    fn data_found_while_more_is_awaited_starts_the_rechecks_again() {
+        // One wake-up took a sample and, with it, the coalesced event of a sample still on
+        // its way: without re-checks the receiver would sleep until its timeout.
+        let mut r = Recheck::new();
+        r.record_awaiting(true, true);
+        assert_eq!(r.pending(), Some(Recheck::FIRST));
+        r.record_awaiting(false, false);
+        assert_eq!(r.pending(), Some(Recheck::FIRST * 2));
+        for _ in 0..50 {
+            r.record_awaiting(false, false);
+        }
+        assert_eq!(r.pending(), Some(Recheck::LAST));
+        r.record_awaiting(false, true); // a re-check found data, still more awaited
+        assert_eq!(r.pending(), Some(Recheck::FIRST));
+        r.record(false, true); // the rest: nothing in flight
         assert_eq!(r.pending(), None);
     }
 
