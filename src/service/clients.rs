@@ -35,7 +35,8 @@ use std::time::{Duration, Instant};
 #[cfg(doc)]
 use footstrike_msgs::TouchdownStateV2;
 use footstrike_msgs::service::{
-    OpenError, ServiceLimits, open_existing_event, open_existing_publish_subscribe,
+    OpenError, REMOTE_CLIENT_BIT, ServiceLimits, open_existing_event,
+    open_existing_publish_subscribe,
 };
 use footstrike_msgs::{ControlKind, ControlRequest, ImpactResultV2, SCHEMA_VERSION_V2};
 use footstrike_msgs::{ServiceNames, SourceId, StatusCode};
@@ -128,6 +129,8 @@ pub struct Clients {
     /// This daemon's instance, stamped on every answer on a client's service.
     instance: u32,
     map: HashMap<u32, ClientEntry>,
+    /// How many ids in `map` have [`REMOTE_CLIENT_BIT`].
+    remote: usize,
     /// `(client, node)` pairs whose binding failed, and when: not tried again within
     /// [`RETRY_BINDING`]; forgotten on the cleanup tick.
     failed: HashMap<(u32, u128), Instant>,
@@ -159,6 +162,7 @@ impl Clients {
             limits,
             instance,
             map: HashMap::new(),
+            remote: 0,
             failed: HashMap::new(),
             slow: SlowSubscribers::new(slow_subscriber_timeout),
             counters: ClientCounters::default(),
@@ -168,6 +172,12 @@ impl Clients {
     /// This daemon's instance.
     pub fn instance(&self) -> u32 {
         self.instance
+    }
+
+    /// Whether a client behind the tunnel ([`REMOTE_CLIENT_BIT`] in its id) is in the
+    /// table: its touchdowns' events may come before their samples.
+    pub fn has_remote(&self) -> bool {
+        self.remote > 0
     }
 
     /// Clients served now.
@@ -226,7 +236,7 @@ impl Clients {
                 "refusing a client: the daemon serves its maximum of clients (raise [clients] \
                  max_clients)"
             );
-            self.map.insert(
+            self.insert(
                 client,
                 ClientEntry {
                     refused_at: Some(Instant::now()),
@@ -236,9 +246,25 @@ impl Clients {
         } else {
             self.counters.joined += 1;
             tracing::info!(client = %format!("{client:08x}"), service = %name, "client joined");
-            self.map.insert(client, entry);
+            self.insert(client, entry);
         }
         Ok(())
+    }
+
+    /// `entry` for `client`, counted in `remote`.
+    fn insert(&mut self, client: u32, entry: ClientEntry) {
+        if self.map.insert(client, entry).is_none() && client & REMOTE_CLIENT_BIT != 0 {
+            self.remote += 1;
+        }
+    }
+
+    /// The entry of `client`, out of the table and of `remote`.
+    fn remove(&mut self, client: u32) -> Option<ClientEntry> {
+        let entry = self.map.remove(&client);
+        if entry.is_some() && client & REMOTE_CLIENT_BIT != 0 {
+            self.remote -= 1;
+        }
+        entry
     }
 
     /// Opens the service of `client` and its ports, if `sender` subscribes to it.
@@ -434,7 +460,7 @@ impl Clients {
         self.counters.bodies_registered += counted.bodies_registered;
         self.counters.bodies_removed += counted.bodies_removed;
         self.counters.requests_refused += counted.requests_refused;
-        if goodbye && let Some(entry) = self.map.remove(&request.client) {
+        if goodbye && let Some(entry) = self.remove(request.client) {
             self.counters.left += 1;
             tracing::info!(
                 client = %format!("{:08x}", request.client),
@@ -457,7 +483,7 @@ impl Clients {
             }
         }
         for (id, expired) in gone {
-            if let Some(e) = self.map.remove(&id)
+            if let Some(e) = self.remove(id)
                 && !expired
             {
                 self.counters.gone += 1;

@@ -8,7 +8,7 @@
 //! drains anything left in any case. Across the zenoh tunnel an event can arrive just before
 //! its sample; a wake-up by an event that finds no touchdown is followed by short re-checks
 //! (`footstrike_msgs::service::recheck`, 50 us doubling to 25.6 ms) rather than a sleep until the
-//! tick. With `spin` > 0 the loop busy-polls that long for the next touchdown after a batch
+//! tick, and so is one that finds touchdowns while a client behind the tunnel is served. With `spin` > 0 the loop busy-polls that long for the next touchdown after a batch
 //! before going back to sleep; when idle it never spins.
 //!
 //! Both wire versions are served by the same loop: their touchdown listeners wake the same
@@ -360,7 +360,13 @@ fn serve_until_stopped(
             Err(e) => return Err(PortError::Wait(e).into()),
         }
         let answered = worker.serve_available(shutdown, fired);
-        recheck.record(fired.any(), answered > 0);
+        // Behind the tunnel an event can come before its sample, and the wake-up that found
+        // one client's touchdown may have taken another's early event with it.
+        if worker.clients.has_remote() {
+            recheck.record_with_remote_senders(fired.any(), answered > 0);
+        } else {
+            recheck.record(fired.any(), answered > 0);
+        }
         if ticked {
             housekeeping.tick(worker.stats, worker.clients);
         }

@@ -12,12 +12,15 @@ use std::time::{Duration, Instant};
 use footstrike::service::ports::DaemonPorts;
 use footstrike::service::{Daemon, DaemonConfig};
 use footstrike_client::Client;
+use footstrike_msgs::service::probe::probe_v2;
 use footstrike_msgs::service::{
-    ServiceLimits, open_existing_event, open_existing_publish_subscribe,
+    REMOTE_CLIENT_BIT, ServiceLimits, create_event, create_publish_subscribe, open_event,
+    open_existing_event, open_existing_publish_subscribe, open_publish_subscribe,
 };
-use footstrike_msgs::{ImpactResultV2, PING_BODY_ID, ServiceNames, StatusCode};
+use footstrike_msgs::{ImpactResultV2, PING_BODY_ID, ServiceNames, StatusCode, TouchdownStateV2};
 use footstrike_testkit::ports::{RawClient, is_pong, node, source, touchdown};
 use footstrike_testkit::unique_prefix;
+use iceoryx2::prelude::BackpressureStrategy;
 
 /// How long after its event the sample is published.
 const SAMPLE_DELAY: Duration = Duration::from_millis(3);
@@ -65,6 +68,93 @@ fn the_daemon_answers_a_touchdown_whose_event_came_first_without_waiting_for_its
     assert!(
         latencies.iter().all(|&l| l < PROMPT),
         "answers after an early event took {latencies:?}"
+    );
+}
+
+/// A client behind the tunnel (its id has `REMOTE_CLIENT_BIT`) with two touchdowns in flight:
+/// the first published and notified, the second's event right behind it and its sample
+/// `SAMPLE_DELAY` later without a further event. The wake-up that answers the first takes the
+/// second's event with it; the daemon must not then sleep until its tick.
+#[test]
+fn the_daemon_answers_a_remote_touchdown_whose_event_came_with_another_touchdown() {
+    let prefix = unique_prefix("event-first-remote");
+    let mut config = DaemonConfig::with_prefix(&prefix);
+    config.stats_interval = Duration::from_secs(3600);
+    config.cleanup_interval = Duration::from_secs(3600);
+    let daemon = Daemon::spawn(config).expect("daemon starts");
+    let names = ServiceNames::new(&prefix);
+    let raw = node();
+    let id = REMOTE_CLIENT_BIT | 0x5eed_0042;
+    let limits = ServiceLimits::CLIENT_IMPACT;
+    let own = create_publish_subscribe::<ImpactResultV2>(&raw, &names.client_impact(id), limits)
+        .expect("own result service");
+    let _own_event = create_event(&raw, &names.client_impact(id), limits).expect("its event");
+    let results = own.subscriber_builder().create().expect("subscriber");
+    let touchdowns = open_publish_subscribe::<TouchdownStateV2>(
+        &raw,
+        &names.touchdown_v2,
+        ServiceLimits::TOUCHDOWN,
+    )
+    .expect("touchdown service");
+    let event = open_event(&raw, &names.touchdown_v2, ServiceLimits::TOUCHDOWN).expect("event");
+    let publisher = touchdowns
+        .publisher_builder()
+        .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+        .create()
+        .expect("publisher");
+    let notifier = event.notifier_builder().create().expect("notifier");
+    let src = source(43);
+    let mut probe = probe_v2(src, u64::MAX - 1, 1);
+    probe.set_client(id);
+    let watchdog = Instant::now() + Duration::from_secs(10);
+    while results.receive().expect("receive").is_none() {
+        assert!(Instant::now() < watchdog, "no pong");
+        publisher.send_copy(probe).expect("probe");
+        notifier.notify().expect("notify");
+        thread::sleep(Duration::from_millis(5));
+    }
+    let touchdown_of = |sequence| {
+        let mut t = TouchdownStateV2::from(touchdown(src, sequence));
+        t.set_client(id);
+        t
+    };
+
+    let mut latencies = Vec::new();
+    for round in 0..ROUNDS {
+        // Let the daemon settle into its sleep (and any re-checks of an earlier round end).
+        thread::sleep(Duration::from_millis(120));
+        while results.receive().expect("receive").is_some() {} // late pongs
+        let (first, second) = (2 * round, 2 * round + 1);
+        publisher.send_copy(touchdown_of(first)).expect("publish");
+        notifier.notify().expect("notify");
+        notifier.notify().expect("notify"); // the second's event, before its sample
+        thread::sleep(SAMPLE_DELAY);
+        publisher.send_copy(touchdown_of(second)).expect("publish");
+        let published = Instant::now();
+        let mut answered = Vec::new();
+        while answered.len() < 2 && published.elapsed() < Duration::from_secs(3) {
+            while let Some(sample) = results.receive().expect("receive") {
+                let r = *sample.payload();
+                if r.status_code() != Some(StatusCode::Pong) {
+                    answered.push(r);
+                }
+            }
+            thread::sleep(Duration::from_micros(200));
+        }
+        let latency = published.elapsed();
+        let sequences: Vec<u64> = answered.iter().map(|r| r.sequence).collect();
+        assert_eq!(sequences, [first, second], "{answered:?}");
+        assert!(
+            answered
+                .iter()
+                .all(|r| r.status_code() == Some(StatusCode::Ok))
+        );
+        latencies.push(latency);
+    }
+    daemon.stop().expect("daemon stops");
+    assert!(
+        latencies.iter().all(|&l| l < PROMPT),
+        "answers after an event that came with another touchdown took {latencies:?}"
     );
 }
 

@@ -19,10 +19,16 @@
 //! re-checks cost a few extra wake-ups after an event whose sample an earlier receive already
 //! took, and nothing while data flows.
 //!
-//! What does not hold: a receiver that does not know what is on its way (the daemon) ends the
-//! re-checks at the first data it finds. A touchdown whose early event came in the wake-up
-//! that found another client's touchdown is answered at the daemon's next wake-up: the next
-//! event, or at the latest its housekeeping tick (1 s).
+//! A receiver that does not know what is on its way (the daemon) cannot tell whether a wake-up
+//! that brought data also took the early event of another sample. While it has senders on
+//! another host (the daemon serving a client behind the tunnel) it re-checks after data as
+//! after an empty event ([`Recheck::record_with_remote_senders`]): the re-checks start again
+//! at [`Recheck::FIRST`] and end after [`Recheck::LAST`]. On one host a sample is published
+//! before its event, so with local senders only data ends them.
+//!
+//! What does not hold: a sample that comes more than about 51 ms after an event whose wake-up
+//! found other data, or found nothing, waits for the receiver's next event or periodic tick
+//! (the daemon's housekeeping tick, at most 1 s).
 
 use std::time::Duration;
 
@@ -60,6 +66,19 @@ impl Recheck {
                 .map(|d| d * 2)
                 .filter(|&doubled| doubled <= Self::LAST)
         };
+    }
+
+    /// As [`Recheck::record`], for a receiver with senders on another host that does not know
+    /// what is on its way (the daemon while it serves a client behind the tunnel): data found
+    /// starts the re-checks at [`Recheck::FIRST`] instead of ending them, because the wake-up
+    /// that brought it may also have taken the early event of a sample still in transit; they
+    /// back off and end after [`Recheck::LAST`] as after an empty event.
+    pub fn record_with_remote_senders(&mut self, by_event: bool, found: bool) {
+        if found {
+            self.next = Some(Self::FIRST);
+        } else {
+            self.record(by_event, false);
+        }
     }
 
     /// As [`Recheck::record`], for a receiver that knows data is still on its way after this
@@ -164,6 +183,28 @@ mod tests {
         assert_eq!(r.pending(), Some(Recheck::FIRST));
         r.record(false, true); // the rest: nothing in flight
         assert_eq!(r.pending(), None);
+    }
+
+    #[test]
+    fn with_remote_senders_data_starts_the_rechecks_and_they_still_end() {
+        let mut r = Recheck::new();
+        r.record_with_remote_senders(false, false); // a tick: nothing due
+        assert_eq!(r.pending(), None);
+        r.record_with_remote_senders(true, true); // data, perhaps with another's early event
+        let mut caps = vec![r.cap(LONG)];
+        loop {
+            r.record_with_remote_senders(false, false);
+            match r.pending() {
+                Some(d) => caps.push(d),
+                None => break,
+            }
+        }
+        let expected: Vec<Duration> = (0..10).map(|k| Recheck::FIRST * (1 << k)).collect();
+        assert_eq!(caps, expected);
+        r.record_with_remote_senders(true, false);
+        r.record_with_remote_senders(false, false);
+        r.record_with_remote_senders(false, true); // a re-check found data: start again
+        assert_eq!(r.pending(), Some(Recheck::FIRST));
     }
 
     #[test]
