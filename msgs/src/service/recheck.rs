@@ -26,9 +26,10 @@
 //! at [`Recheck::FIRST`] and end after [`Recheck::LAST`]. On one host a sample is published
 //! before its event, so with local senders only data ends them.
 //!
-//! What does not hold: a sample that comes more than about 51 ms after an event whose wake-up
-//! found other data, or found nothing, waits for the receiver's next event or periodic tick
-//! (the daemon's housekeeping tick, at most 1 s).
+//! What does not hold: at the daemon, a touchdown that comes more than about 51 ms after its
+//! event waits for the next event or the housekeeping tick (at most 1 s), and so does one
+//! whose early event came in a wake-up that found other touchdowns while no remote client was
+//! in the table yet (a remote client's first probe; the client probes again within 200 ms).
 
 use std::time::Duration;
 
