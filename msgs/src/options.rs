@@ -25,7 +25,7 @@ pub enum LegSetting {
     #[default]
     #[serde(rename = "full")]
     Full = 0,
-    /// Foot and shank only (the paper's reference [14]).
+    /// Foot and shank only (the paper's reference \[14\]).
     #[serde(rename = "foot-shank")]
     FootShank = 1,
 }
