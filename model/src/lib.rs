@@ -8,7 +8,7 @@
 //! pre-impact velocities onto the admissible motion space.
 //!
 //! Pure mechanics: no I/O, no allocation per evaluation. One concept per module:
-//! [`body`] (Table 1), [`kinematics`], [`mass_matrix`] (eq. 2), [`contact`] (eq. 3-4, 11),
+//! [`body`] (Table 1), [`kinematics`], [`mass_matrix`](mod@mass_matrix) (eq. 2), [`contact`] (eq. 3-4, 11),
 //! [`impact`] (eq. 6-13), with [`trig`] for the sines and cosines; [`batch`] evaluates many
 //! touchdowns four at a time, bit for bit as [`evaluate`] does each. The variants of the model
 //! (locked joints, restitution, friction-limited sliding, the foot-shank leg) are [`options`],
@@ -40,7 +40,7 @@ pub use kinematics::Landmarks;
 pub use mass_matrix::{foot_shank_mass_matrix, kinetic_energy, mass_matrix};
 pub use options::{ImpactOptions, Joint, LegModel};
 
-/// Foot strike pattern from the strike index (paper section 2.1, after Souza [13]).
+/// Foot strike pattern from the strike index (paper section 2.1, after Souza \[13\]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum StrikePattern {
     /// Rearfoot (heel) strike, `0 <= s < 1/3`.

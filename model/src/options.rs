@@ -49,7 +49,7 @@ pub enum LegModel {
     /// The paper's leg: foot, shank, thigh and the body's point mass at the hip, five DoF.
     #[default]
     Full,
-    /// The foot-shank model the paper compares with (its reference [14], Fig. 2 right): foot
+    /// The foot-shank model the paper compares with (its reference \[14\], Fig. 2 right): foot
     /// and shank only, joined at the ankle; the thigh and the body are not carried (their
     /// masses and the thigh's inertia are left out), so `q = [x_A, y_A, alpha, beta]` and the
     /// thigh angle `gamma` and its rate pass through the impact unchanged.

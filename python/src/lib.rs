@@ -4,13 +4,13 @@
 //! dictionaries and adds the conveniences (`to_pandas`, the result iterator); everything that
 //! computes or talks to the daemon is here:
 //!
-//! - [`evaluate`]: the impact model (eq. 2-13 of Bencsik & Zelei) and its variants over N
+//! - `evaluate`: the impact model (eq. 2-13 of Bencsik & Zelei) and its variants over N
 //!   touchdowns, through `footstrike_model::evaluate_with` and the formatting of
 //!   [`footstrike::evaluation`] (`result_fields`, `error_message`), the path `footstrike eval`
 //!   takes for an input line, so the numbers and error texts are its own;
-//! - [`body`]: `Body` (Table 1, scaled, from TOML);
-//! - [`client`]: `_Client`, the daemon client (`footstrike-client`, wire version 2);
-//! - [`trial`]: `read_trial`, a trial manifest's touchdowns as the replay reports them.
+//! - `body`: `Body` (Table 1, scaled, from TOML);
+//! - `client`: `_Client`, the daemon client (`footstrike-client`, wire version 2);
+//! - `trial`: `read_trial`, a trial manifest's touchdowns as the replay reports them.
 
 use pyo3::prelude::*;
 

@@ -6,7 +6,7 @@
 //! - [`ChildDaemon`]: `footstrike serve` as a child process (tests and benches alike).
 //! - [`random`]: reproducible pseudo-random numbers (xorshift64), no dependency.
 //! - `ports` (feature `ports`): raw iceoryx2 clients and stand-in daemons built from the
-//!   documented QoS numbers, deterministic touchdowns, and [`ports::assert_numbers_equal_model`].
+//!   documented QoS numbers, deterministic touchdowns, and `ports::assert_numbers_equal_model`.
 //! - `readers` (feature `readers`): a reader fails with a located error, never a panic.
 //! - `strategies` (feature `strategies`): proptest strategies of bodies and touchdowns.
 //! - `bench` (feature `bench`): the criterion benches' thread-CPU-time measurement and

@@ -176,7 +176,7 @@ impl QtmClient {
         }
     }
 
-    /// `StreamFrames AllFrames <components>`; then [`QtmClient::next`] gives what arrives.
+    /// `StreamFrames AllFrames <components>`; then [`QtmClient::next_message`] gives what arrives.
     /// `read_timeout` bounds each wait for a packet from now on (`None`: wait for ever).
     pub fn stream(
         &mut self,
