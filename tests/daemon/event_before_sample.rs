@@ -10,7 +10,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use footstrike::service::ports::DaemonPorts;
-use footstrike::service::{Daemon, DaemonConfig};
+use footstrike::service::{Daemon, DaemonConfig, RunningDaemon};
 use footstrike_client::Client;
 use footstrike_msgs::service::probe::probe_v2;
 use footstrike_msgs::service::{
@@ -29,14 +29,19 @@ const SAMPLE_DELAY: Duration = Duration::from_millis(3);
 const PROMPT: Duration = Duration::from_millis(150);
 const ROUNDS: u64 = 5;
 
+/// A daemon on `prefix` with housekeeping as rare as the configuration allows: only the 1 s
+/// tick remains to wake it without an event.
+fn spawn_with_only_the_tick(prefix: &str) -> RunningDaemon {
+    let mut config = DaemonConfig::with_prefix(prefix);
+    config.stats_interval = Duration::from_secs(3600);
+    config.cleanup_interval = Duration::from_secs(3600);
+    Daemon::spawn(config).expect("daemon starts")
+}
+
 #[test]
 fn the_daemon_answers_a_touchdown_whose_event_came_first_without_waiting_for_its_tick() {
     let prefix = unique_prefix("event-first-daemon");
-    // Housekeeping as rare as the configuration allows: only the 1 s tick remains.
-    let mut config = DaemonConfig::with_prefix(&prefix);
-    config.stats_interval = Duration::from_secs(3600);
-    config.cleanup_interval = Duration::from_secs(3600);
-    let daemon = Daemon::spawn(config).expect("daemon starts");
+    let daemon = spawn_with_only_the_tick(&prefix);
     let src = source(41);
     let client = RawClient::connect(&prefix);
     assert!(client.ping(src, Duration::from_secs(10)), "no pong");
@@ -78,10 +83,7 @@ fn the_daemon_answers_a_touchdown_whose_event_came_first_without_waiting_for_its
 #[test]
 fn the_daemon_answers_a_remote_touchdown_whose_event_came_with_another_touchdown() {
     let prefix = unique_prefix("event-first-remote");
-    let mut config = DaemonConfig::with_prefix(&prefix);
-    config.stats_interval = Duration::from_secs(3600);
-    config.cleanup_interval = Duration::from_secs(3600);
-    let daemon = Daemon::spawn(config).expect("daemon starts");
+    let daemon = spawn_with_only_the_tick(&prefix);
     let names = ServiceNames::new(&prefix);
     let raw = node();
     let id = REMOTE_CLIENT_BIT | 0x5eed_0042;

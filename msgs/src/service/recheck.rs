@@ -119,6 +119,24 @@ mod tests {
 
     const LONG: Duration = Duration::from_secs(3);
 
+    /// The pending cap, then the caps of empty wake-ups recorded with `record` until none is
+    /// due.
+    fn caps_until_the_end(r: &mut Recheck, record: fn(&mut Recheck, bool, bool)) -> Vec<Duration> {
+        let mut caps = vec![r.cap(LONG)];
+        loop {
+            record(r, false, false);
+            match r.pending() {
+                Some(d) => caps.push(d),
+                None => return caps,
+            }
+        }
+    }
+
+    /// [`Recheck::FIRST`] doubling to [`Recheck::LAST`]: ten caps.
+    fn doubling_caps() -> Vec<Duration> {
+        (0..10).map(|k| Recheck::FIRST * (1 << k)).collect()
+    }
+
     #[test]
     fn no_recheck_until_an_event_brings_nothing() {
         let mut r = Recheck::new();
@@ -137,16 +155,8 @@ mod tests {
     fn empty_rechecks_back_off_to_the_last_interval_then_stop() {
         let mut r = Recheck::new();
         r.record(true, false);
-        let mut caps = vec![r.cap(LONG)];
-        loop {
-            r.record(false, false);
-            match r.pending() {
-                Some(d) => caps.push(d),
-                None => break,
-            }
-        }
-        let expected: Vec<Duration> = (0..10).map(|k| Recheck::FIRST * (1 << k)).collect();
-        assert_eq!(caps, expected);
+        let caps = caps_until_the_end(&mut r, Recheck::record);
+        assert_eq!(caps, doubling_caps());
         assert_eq!(*caps.last().unwrap(), Recheck::LAST);
         let total: Duration = caps.iter().sum();
         assert!(total > Duration::from_millis(50) && total < Duration::from_millis(52));
@@ -192,16 +202,8 @@ mod tests {
         r.record_with_remote_senders(false, false); // a tick: nothing due
         assert_eq!(r.pending(), None);
         r.record_with_remote_senders(true, true); // data, perhaps with another's early event
-        let mut caps = vec![r.cap(LONG)];
-        loop {
-            r.record_with_remote_senders(false, false);
-            match r.pending() {
-                Some(d) => caps.push(d),
-                None => break,
-            }
-        }
-        let expected: Vec<Duration> = (0..10).map(|k| Recheck::FIRST * (1 << k)).collect();
-        assert_eq!(caps, expected);
+        let caps = caps_until_the_end(&mut r, Recheck::record_with_remote_senders);
+        assert_eq!(caps, doubling_caps());
         r.record_with_remote_senders(true, false);
         r.record_with_remote_senders(false, false);
         r.record_with_remote_senders(false, true); // a re-check found data: start again
