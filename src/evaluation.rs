@@ -6,9 +6,9 @@
 //!   answers a version-2 message the same way, with the options it carries, through
 //!   [`model::evaluate_with`]. [`Answer`] picks the one for a message's type.
 //! - **Lines for people.** `footstrike eval` and `footstrike sweep` call the model directly and
-//!   format its [`ImpactReport`](footstrike_model::ImpactReport) only at the edge: [`result_fields`] and [`result_line`].
-//!   A rejection is worded by [`error_message`], which is the daemon's message for the same
-//!   status ([`footstrike_msgs::json::status_message`]).
+//!   format its [`ImpactReport`](footstrike_model::ImpactReport) only at the edge:
+//!   [`result_fields`] and [`result_line`]. A rejection is worded by [`error_message`], which
+//!   is the daemon's message for the same status ([`footstrike_msgs::json::status_message`]).
 //!
 //! So the same input gives the same numbers and the same words whichever way it travels:
 //! `eval`, `sweep`, `send` through the daemon, and the replay.

@@ -8,11 +8,13 @@
 //! pre-impact velocities onto the admissible motion space.
 //!
 //! Pure mechanics: no I/O, no allocation per evaluation. One concept per module:
-//! [`body`] (Table 1), [`kinematics`], [`mass_matrix`](mod@mass_matrix) (eq. 2), [`contact`] (eq. 3-4, 11),
+//! [`body`] (Table 1), [`kinematics`], [`mass_matrix`] (eq. 2), [`contact`] (eq. 3-4, 11),
 //! [`impact`] (eq. 6-13), with [`trig`] for the sines and cosines; [`batch`] evaluates many
 //! touchdowns four at a time, bit for bit as [`evaluate`] does each. The variants of the model
 //! (locked joints, restitution, friction-limited sliding, the foot-shank leg) are [`options`],
 //! evaluated by [`general`] with [`friction`]; the paper's model is their special case.
+//!
+//! [`mass_matrix`]: mod@mass_matrix
 
 pub mod batch;
 pub mod body;

@@ -8,8 +8,9 @@
 //! drains anything left in any case. Across the zenoh tunnel an event can arrive just before
 //! its sample; a wake-up by an event that finds no touchdown is followed by short re-checks
 //! (`footstrike_msgs::service::recheck`, 50 us doubling to 25.6 ms) rather than a sleep until the
-//! tick, and so is one that finds touchdowns while a client behind the tunnel is served. With `spin` > 0 the loop busy-polls that long for the next touchdown after a batch
-//! before going back to sleep; when idle it never spins.
+//! tick, and so is one that finds touchdowns while a client behind the tunnel is served. With
+//! `spin` > 0 the loop busy-polls that long for the next touchdown after a batch before going
+//! back to sleep; when idle it never spins.
 //!
 //! Both wire versions are served by the same loop: their touchdown listeners wake the same
 //! WaitSet, and each draining round takes from the version-1 and the version-2 subscriber in

@@ -5,7 +5,7 @@
 //! `min_contact_s` after it. Its state waits until the strike-index window has arrived (the
 //! first `cop_window_s` after the force reaches `cop_min_force_bw`, which the replay looks for
 //! within 0.05 s of the onset, plus one marker frame to interpolate heel and toe at each centre
-//! of pressure sample), then it is built by the replay's own code ([`item_of`], [`estimate`](footstrike_replay::state::estimate))
+//! of pressure sample), then it is built by the replay's own code ([`item_of`], [`estimate`])
 //! over a short window of the capture (`window_s + max_interpolation_s + 0.3 s` before the
 //! touchdown up to the last frame received), its `y_A` taken above the toe's floor level of
 //! the last `history_s` seconds (heel and toe tracks only, see [`Online`]'s `build`). The
@@ -26,6 +26,8 @@
 //! whose strike-index window is cut off by the end of the capture (or a restart) is built from
 //! what arrived, as the replay does at the end of a recording. The live crate's tests compare a
 //! live run with the replay of the same stream and bound these differences.
+//!
+//! [`estimate`]: footstrike_replay::state::estimate
 
 use footstrike_msgs::Foot;
 use footstrike_replay::detection::{
