@@ -14,11 +14,13 @@ use footstrike::service::{Daemon, DaemonConfig, RunningDaemon};
 use footstrike_client::Client;
 use footstrike_msgs::service::probe::probe_v2;
 use footstrike_msgs::service::{
-    REMOTE_CLIENT_BIT, ServiceLimits, create_event, create_publish_subscribe, open_event,
-    open_existing_event, open_existing_publish_subscribe, open_publish_subscribe,
+    REMOTE_CLIENT_BIT, ServiceLimits, create_event, create_publish_subscribe, open_existing_event,
+    open_existing_publish_subscribe,
 };
-use footstrike_msgs::{ImpactResultV2, PING_BODY_ID, ServiceNames, StatusCode, TouchdownStateV2};
-use footstrike_testkit::ports::{RawClient, is_pong, node, source, touchdown};
+use footstrike_msgs::{
+    ImpactResultV2, PING_BODY_ID, ServiceNames, StatusCode, TouchdownStateV2, V2,
+};
+use footstrike_testkit::ports::{RawClient, Services, is_pong, node, source, touchdown};
 use footstrike_testkit::unique_prefix;
 use iceoryx2::prelude::BackpressureStrategy;
 
@@ -92,19 +94,18 @@ fn the_daemon_answers_a_remote_touchdown_whose_event_came_with_another_touchdown
         .expect("own result service");
     let _own_event = create_event(&raw, &names.client_impact(id), limits).expect("its event");
     let results = own.subscriber_builder().create().expect("subscriber");
-    let touchdowns = open_publish_subscribe::<TouchdownStateV2>(
-        &raw,
-        &names.touchdown_v2,
-        ServiceLimits::TOUCHDOWN,
-    )
-    .expect("touchdown service");
-    let event = open_event(&raw, &names.touchdown_v2, ServiceLimits::TOUCHDOWN).expect("event");
-    let publisher = touchdowns
+    let services = Services::<V2>::open_or_create(&raw, &prefix);
+    let publisher = services
+        .touchdown
         .publisher_builder()
         .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
         .create()
         .expect("publisher");
-    let notifier = event.notifier_builder().create().expect("notifier");
+    let notifier = services
+        .touchdown_event
+        .notifier_builder()
+        .create()
+        .expect("notifier");
     let src = source(43);
     let mut probe = probe_v2(src, u64::MAX - 1, 1);
     probe.set_client(id);
