@@ -8,9 +8,11 @@
 //! constant folding sees a repeated input.
 //!
 //! Benchmarks, each of the N touchdowns evaluated once per iteration:
-//! - `scalar/report`, `batch/report`, `batch_portable/report`: every report (or error) goes
-//!   through `black_box`, so all of it is computed. `batch` is [`evaluate_each`] (AVX2 where the
-//!   CPU has it), `batch_portable` the same without AVX2 (SSE2 on x86-64).
+//! - `scalar/report`, `batch/report`, `batch_avx2/report`, `batch_portable/report`: every
+//!   report (or error) goes through `black_box`, so all of it is computed. `batch` is
+//!   [`evaluate_each`] (eight AVX-512 lanes where the CPU has AVX-512F, else four AVX2 lanes
+//!   where it has AVX2), `batch_avx2` the same in four AVX2 lanes, `batch_portable` in four
+//!   lanes without AVX2 (SSE2 on x86-64).
 //! - `scalar/slice`, `batch/slice`: the results written to a slice of N results
 //!   (`out[i] = evaluate(..)` in a loop, and [`evaluate_many`]): 100 000 reports of about
 //!   half a kilobyte each, so this also measures the stores to memory.
@@ -21,7 +23,7 @@
 //!   array of its own (one per field, `qdot+` and `Lambda` row-major), as the Python package's
 //!   columns are: [`evaluate_each_with`] one touchdown at a time against
 //!   [`evaluate_fours_with`], whose chunks of four come field by field (one store of four per
-//!   field).
+//!   field); `fours_avx2/arrays` the latter in four AVX2 lanes.
 //!
 //! Each runs twice, in group `wall` (wall-clock time) and in group `thread_cpu` (CPU time of
 //! the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other work,
@@ -34,7 +36,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use footstrike_model::{
     Body, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, TouchdownError,
     VariantReport, evaluate, evaluate_each, evaluate_each_via, evaluate_each_with,
-    evaluate_fours_with, evaluate_many,
+    evaluate_fours_with, evaluate_fours_with_via, evaluate_many,
 };
 use footstrike_testkit::bench::{ThreadCpuTime, varied_touchdowns};
 
@@ -160,6 +162,20 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
             )
         })
     });
+    group.bench_function("batch_avx2/report", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_each_via(
+                CodePath::Avx2,
+                black_box(&body),
+                N,
+                |i| tds[i],
+                |_, r| {
+                    let _ = black_box(r);
+                },
+            )
+        })
+    });
     group.bench_function("batch_portable/report", |b| {
         b.iter(|| {
             let tds = black_box(&tds);
@@ -229,6 +245,23 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
         b.iter(|| {
             let tds = black_box(&tds);
             evaluate_fours_with(
+                black_box(&body),
+                black_box(&options),
+                N,
+                |i| tds[i],
+                |i, handed| match handed {
+                    Handed::Four(f) => arrays.set_four(i, f),
+                    Handed::One(r) => arrays.set(i, r),
+                },
+            );
+            black_box(&mut arrays);
+        })
+    });
+    group.bench_function("fours_avx2/arrays", |b| {
+        b.iter(|| {
+            let tds = black_box(&tds);
+            evaluate_fours_with_via(
+                CodePath::Avx2,
                 black_box(&body),
                 black_box(&options),
                 N,

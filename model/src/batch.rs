@@ -21,14 +21,16 @@
 //! `model/tests/model/batch.rs` checks this on hundreds of thousands of random touchdowns of
 //! random bodies (the model's range and far beyond it, heel and toe strikes), every error
 //! kind (NaN and infinite inputs, strike indices outside `[0, 1]`, zero and overflowing
-//! velocities) mixed into the chunks, and every batch length from 0 to 9, on the AVX2 path
-//! and on the portable one; and the variants' reports against [`evaluate_with`]'s, for
-//! options of both kinds and invalid ones.
+//! velocities) mixed into the chunks, and every batch length from 0 to 9, on each code path
+//! the CPU has ([`CodePath`]: eight AVX-512 lanes, four AVX2 lanes, four portable lanes); and
+//! the variants' reports against [`evaluate_with`]'s, for options of both kinds and invalid
+//! ones. On a CPU without AVX-512F the tests run the eight-lane path as the AVX2 one (which is
+//! what [`CodePath::Detected`] then takes).
 //!
 //! ## How
 //!
-//! The touchdowns go through in chunks of four, one `f64` lane each: the three `sin_cos` of
-//! each touchdown in lanes ([`crate::trig`]'s four-lane form: the operations of the scalar
+//! The touchdowns go through in chunks of four or eight, one `f64` lane each: the three
+//! `sin_cos` of each touchdown in lanes ([`crate::trig`]'s lane form: the operations of the scalar
 //! `sin_cos` that [`evaluate`] calls), then eq. (2), (4) and the contact-point elimination
 //! of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur complement `S = A^-1`,
 //! `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
@@ -41,11 +43,14 @@
 //! finite and nonzero, the result finite) is a per-lane test; a lane that fails any of them,
 //! or whose `T+` is zero or NaN (where `f64::max` decides the sign of a zero), is handed to
 //! [`evaluate`] instead, so its error, or its result, is the scalar one by definition. The
-//! last `n % 4` touchdowns go to [`evaluate`] as well.
+//! touchdowns after the last whole chunk go to [`evaluate`] as well.
 //!
-//! On x86-64 the chunks run as AVX2 code when the CPU has it (checked once per call); AVX2 has
-//! the same IEEE 754 operations as SSE2, only four lanes wide, and no fused multiply-add is
-//! involved. Like [`evaluate`], nothing is allocated.
+//! On x86-64 the chunks are of eight lanes in AVX-512 registers when the CPU has AVX-512F
+//! ([`crate::lanes`]' `F64x8`, one AVX-512F instruction per operation), else of four lanes as
+//! AVX2 code when it has AVX2, else of four lanes in SSE2 pairs (checked once per call). All
+//! three have the same IEEE 754 operations, only of different widths, and no fused
+//! multiply-add is involved. [`evaluate_fours_with`] hands an eight-lane chunk over as two
+//! fours. Like [`evaluate`], nothing is allocated.
 
 use nalgebra::{Matrix5, Vector2, Vector5};
 
@@ -54,13 +59,15 @@ use crate::contact::{NORMAL, TANGENTIAL};
 use crate::error::TouchdownError;
 use crate::general::{VariantReport, evaluate_with, starts_from_the_paper, with_paper_report};
 use crate::impact::{ImpactReport, Touchdown, evaluate};
-use crate::lanes::{F64x4, LANES, Mask4};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F64x8;
+use crate::lanes::{F64x4, LaneMask, Lanes};
 use crate::mass_matrix::Coefficients;
 use crate::options::ImpactOptions;
-use crate::trig::sin_cos_x4;
+use crate::trig::sin_cos_lanes;
 
 /// Evaluates touchdowns `0..n` of the paper's model: `result(i, evaluate(body,
-/// &touchdown(i)))` for every `i`, computed four at a time.
+/// &touchdown(i)))` for every `i`, computed four or eight at a time.
 ///
 /// `touchdown` is called once for each `i`, in increasing order, and so is `result`;
 /// `touchdown(i)` comes before `result(i, ..)`, at most four indices ahead. The callbacks let
@@ -115,8 +122,12 @@ pub fn evaluate_each_with<T, R>(
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CodePath {
-    /// AVX2 where the CPU has it, as [`evaluate_each`] does.
+    /// Eight AVX-512 lanes where the CPU has AVX-512F, else four AVX2 lanes where it has
+    /// AVX2, else the portable code: as [`evaluate_each`] does.
     Detected,
+    /// Four AVX2 lanes where the CPU has AVX2 (even if it has AVX-512F), else the portable
+    /// code.
+    Avx2,
     /// The portable code (SSE2 on x86-64), whatever the CPU has.
     Portable,
 }
@@ -350,38 +361,38 @@ impl<R> Handler for InFours<'_, R>
 where
     R: FnMut(usize, Handed<'_>),
 {
-    const TAKES_CHUNKS: bool = true;
+    const TAKES_QUARTERS: bool = true;
 
     /// [`with_paper_report`] in lanes: `friction_needed = |Lambda_t / Lambda_n|` where
     /// `Lambda_n > 0`; every lane sticks without a floor friction, and with `mu` where
-    /// `Lambda_n > 0` and the need is at most `mu`. A chunk with a lane that fails a check or
-    /// slides goes lane by lane.
+    /// `Lambda_n > 0` and the need is at most `mu`. A quarter with a lane that fails a check
+    /// or slides goes lane by lane.
     #[inline(always)]
-    fn chunk(&mut self, i: usize, c: &Chunk) -> bool {
-        let zero = F64x4::splat(0.0);
+    fn quarter<V: Lanes>(&mut self, i: usize, c: &Chunk<V>, q: usize) -> bool {
+        let zero = V::splat(0.0);
         let normal = c.impulse[NORMAL];
         let pressed = normal.gt(zero);
         let need = (c.impulse[TANGENTIAL] / normal).abs();
         let sticks = match self.options.friction {
             None => c.ok,
-            Some(mu) => c.ok & pressed & need.le(F64x4::splat(mu)),
+            Some(mu) => c.ok & pressed & need.le(V::splat(mu)),
         };
-        if !sticks.all() {
+        if !sticks.quarter_all(q) {
             return false;
         }
         let four = FourReports {
-            qdot_plus: c.qdot_plus.map(|v| v.0),
-            kinetic_energy: c.kinetic_energy.0,
-            kinetic_energy_after: c.kinetic_energy_after.0,
-            cmske: c.cmske.0,
-            cmske_ratio: c.cmske_ratio.0,
-            effective_mass: c.effective_mass_matrix[1][1].0,
-            critical_friction: c.critical_friction.0,
-            impulse: c.impulse.map(|v| v.0),
-            friction_needed: F64x4::select(pressed, need, F64x4::splat(f64::NAN)).0,
+            qdot_plus: c.qdot_plus.map(|v| v.quarter(q)),
+            kinetic_energy: c.kinetic_energy.quarter(q),
+            kinetic_energy_after: c.kinetic_energy_after.quarter(q),
+            cmske: c.cmske.quarter(q),
+            cmske_ratio: c.cmske_ratio.quarter(q),
+            effective_mass: c.effective_mass_matrix[1][1].quarter(q),
+            critical_friction: c.critical_friction.quarter(q),
+            impulse: c.impulse.map(|v| v.quarter(q)),
+            friction_needed: V::select(pressed, need, V::splat(f64::NAN)).quarter(q),
         };
-        (self.result)(i, Handed::Four(&four));
-        self.fours += LANES;
+        (self.result)(i + 4 * q, Handed::Four(&four));
+        self.fours += 4;
         true
     }
 
@@ -401,13 +412,15 @@ fn runs_in_lanes(options: &ImpactOptions) -> bool {
 
 /// What [`each`] does with the chunks and the touchdowns it evaluates.
 trait Handler {
-    /// Whether [`Handler::chunk`] takes chunks whole (then a chunk it refuses, the rare case,
-    /// goes lane by lane in a loop, not in four inlined copies of [`Handler::one`]).
-    const TAKES_CHUNKS: bool;
+    /// Whether [`Handler::quarter`] takes a chunk's lanes four at a time (then a quarter it
+    /// refuses, the rare case, goes lane by lane in a loop, not in inlined copies of
+    /// [`Handler::one`]).
+    const TAKES_QUARTERS: bool;
 
-    /// Chunk `i..i + 4`, evaluated in the lanes: returns whether it was taken whole; if not,
-    /// [`each`] hands its touchdowns over one by one with [`Handler::one`].
-    fn chunk(&mut self, i: usize, chunk: &Chunk) -> bool;
+    /// Lanes `4 q .. 4 q + 4` of the chunk at `i` (touchdowns `i + 4 q ..`), evaluated in the
+    /// lanes: returns whether they were taken whole; if not, [`each`] hands them over one by
+    /// one with [`Handler::one`].
+    fn quarter<V: Lanes>(&mut self, i: usize, chunk: &Chunk<V>, q: usize) -> bool;
 
     /// Touchdown `i` with its outcome (its report from the lanes, or from [`evaluate`]).
     fn one(&mut self, i: usize, td: &Touchdown, outcome: Result<ImpactReport, TouchdownError>);
@@ -420,10 +433,10 @@ impl<R> Handler for OneByOne<'_, R>
 where
     R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
-    const TAKES_CHUNKS: bool = false;
+    const TAKES_QUARTERS: bool = false;
 
     #[inline(always)]
-    fn chunk(&mut self, _: usize, _: &Chunk) -> bool {
+    fn quarter<V: Lanes>(&mut self, _: usize, _: &Chunk<V>, _: usize) -> bool {
         false
     }
 
@@ -443,7 +456,8 @@ where
     run_handler(path, body, n, touchdown, &mut OneByOne(&mut result))
 }
 
-/// [`each`] on `path`: AVX2 where asked for and the CPU has it.
+/// [`each`] on `path`: eight AVX-512 lanes or four AVX2 lanes where asked for and the CPU has
+/// them, four portable lanes otherwise.
 #[inline(always)]
 fn run_handler<T, H>(
     path: CodePath,
@@ -457,15 +471,21 @@ where
     H: Handler,
 {
     #[cfg(target_arch = "x86_64")]
-    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (just checked).
-        return unsafe { each_avx2(body, n, touchdown, handler) };
+    {
+        if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (just checked).
+            return unsafe { each_avx512(body, n, touchdown, handler) };
+        }
+        if path != CodePath::Portable && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (just checked).
+            return unsafe { each_avx2(body, n, touchdown, handler) };
+        }
     }
     let _ = path;
-    each(body, n, touchdown, handler)
+    each::<F64x4, T, H>(body, n, touchdown, handler)
 }
 
-/// [`each`] compiled for AVX2.
+/// [`each`] in four lanes compiled for AVX2.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -476,14 +496,30 @@ where
     T: FnMut(usize) -> Touchdown,
     H: Handler,
 {
-    each(body, n, touchdown, handler)
+    each::<F64x4, T, H>(body, n, touchdown, handler)
 }
 
-/// The chunks, then the rest one by one; returns how many results came from the lanes.
-/// A chunk the handler does not take whole goes to it touchdown by touchdown.
-#[inline(always)]
-fn each<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
+/// [`each`] in eight AVX-512 lanes ([`F64x8`]), compiled for AVX-512F so that the lanes'
+/// intrinsics are inlined.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn each_avx512<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
 where
+    T: FnMut(usize) -> Touchdown,
+    H: Handler,
+{
+    each::<F64x8, T, H>(body, n, touchdown, handler)
+}
+
+/// The chunks of `V::N` touchdowns, then the rest one by one; returns how many results came
+/// from the lanes. A chunk the handler does not take whole goes to it touchdown by touchdown.
+#[inline(always)]
+fn each<V, T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
+where
+    V: Lanes,
     T: FnMut(usize) -> Touchdown,
     H: Handler,
 {
@@ -491,14 +527,10 @@ where
     let l_f = body.params().l_f;
     let mut i = 0;
     let mut in_lanes = 0;
-    while i + LANES <= n {
-        let tds = [
-            touchdown(i),
-            touchdown(i + 1),
-            touchdown(i + 2),
-            touchdown(i + 3),
-        ];
-        let chunk = Chunk::new(&k, l_f, &tds);
+    while i + V::N <= n {
+        let tds = V::array(|l| touchdown(i + l));
+        let tds = tds.as_ref();
+        let chunk = Chunk::<V>::new(&k, l_f, tds);
         // Lane `l` on its own: its report from the lanes, or from `evaluate` if it failed a
         // check. Two calls rather than one of a merged value: each is inlined on its own.
         macro_rules! hand_over {
@@ -511,17 +543,20 @@ where
                 }
             };
         }
-        if H::TAKES_CHUNKS {
-            if handler.chunk(i, &chunk) {
-                in_lanes += LANES;
-            } else {
-                // A loop, the rare case: one copy of the hand-over, not four inlined ones.
-                #[allow(clippy::needless_range_loop)]
-                for l in 0..LANES {
-                    hand_over!(l);
+        if H::TAKES_QUARTERS {
+            for q in 0..V::N / 4 {
+                if handler.quarter(i, &chunk, q) {
+                    in_lanes += 4;
+                } else {
+                    // A loop, the rare case: one copy of the hand-over, not one inlined per
+                    // lane.
+                    #[allow(clippy::needless_range_loop)]
+                    for l in 4 * q..4 * q + 4 {
+                        hand_over!(l);
+                    }
                 }
             }
-            i += LANES;
+            i += V::N;
             continue;
         }
         // Lane by lane with constant lane numbers, so that each lane's values are register
@@ -530,7 +565,13 @@ where
         hand_over!(1);
         hand_over!(2);
         hand_over!(3);
-        i += LANES;
+        if V::N == 8 {
+            hand_over!(4);
+            hand_over!(5);
+            hand_over!(6);
+            hand_over!(7);
+        }
+        i += V::N;
     }
     while i < n {
         let td = touchdown(i);
@@ -548,65 +589,66 @@ fn scalar(body: &Body, td: &Touchdown) -> Result<ImpactReport, TouchdownError> {
 }
 
 /// The reports of four touchdowns, one lane each, and which lanes passed every check.
-struct Chunk {
-    qdot_plus: [F64x4; 5],
-    kinetic_energy: F64x4,
-    kinetic_energy_after: F64x4,
-    cmske: F64x4,
-    cmske_ratio: F64x4,
+struct Chunk<V: Lanes> {
+    qdot_plus: [V; 5],
+    kinetic_energy: V,
+    kinetic_energy_after: V,
+    cmske: V,
+    cmske_ratio: V,
     /// `M_e`, `[row][column]`.
-    effective_mass_matrix: [[F64x4; 5]; 5],
-    critical_friction: F64x4,
-    impulse: [F64x4; 2],
+    effective_mass_matrix: [[V; 5]; 5],
+    critical_friction: V,
+    impulse: [V; 2],
     /// `P_c`, `[row][column]`.
-    constrained_projection: [[F64x4; 5]; 5],
+    constrained_projection: [[V; 5]; 5],
     /// Lanes whose report is [`evaluate`]'s; the others are to be evaluated on their own.
-    ok: Mask4,
+    ok: V::Mask,
 }
 
-impl Chunk {
-    /// The four touchdowns' reports. The comments name the scalar code each step mirrors.
+impl<V: Lanes> Chunk<V> {
+    /// The reports of touchdowns `tds` (`V::N` of them), one lane each. The comments name the
+    /// scalar code each step mirrors.
     #[inline(always)]
-    fn new(k: &Coefficients, l_f: f64, tds: &[Touchdown; LANES]) -> Self {
+    fn new(k: &Coefficients, l_f: f64, tds: &[Touchdown]) -> Self {
         let qd = [
-            gather(tds, |td| td.qdot[0]),
-            gather(tds, |td| td.qdot[1]),
-            gather(tds, |td| td.qdot[2]),
-            gather(tds, |td| td.qdot[3]),
-            gather(tds, |td| td.qdot[4]),
+            gather::<V>(tds, |td| td.qdot[0]),
+            gather::<V>(tds, |td| td.qdot[1]),
+            gather::<V>(tds, |td| td.qdot[2]),
+            gather::<V>(tds, |td| td.qdot[3]),
+            gather::<V>(tds, |td| td.qdot[4]),
         ];
-        let s = gather(tds, |td| td.strike_index);
+        let s = gather::<V>(tds, |td| td.strike_index);
 
         // Touchdown::validate: everything finite, 0 <= s <= 1.
-        let mut ok = s.ge(F64x4::splat(0.0)) & s.le(F64x4::splat(1.0));
+        let mut ok = s.ge(V::splat(0.0)) & s.le(V::splat(1.0));
         for (j, v) in qd.iter().enumerate() {
-            ok = ok & gather(tds, |td| td.q[j]).is_finite() & v.is_finite();
+            ok = ok & gather::<V>(tds, |td| td.q[j]).is_finite() & v.is_finite();
         }
 
         // trig::sin_cos of alpha, beta, gamma, as mass_matrix and constraint_jacobian call it,
         // in lanes.
-        let (s_a, c_a) = sin_cos_x4(gather(tds, |td| td.q[2]));
-        let (s_b, c_b) = sin_cos_x4(gather(tds, |td| td.q[3]));
-        let (s_g, c_g) = sin_cos_x4(gather(tds, |td| td.q[4]));
+        let (s_a, c_a) = sin_cos_lanes(gather::<V>(tds, |td| td.q[2]));
+        let (s_b, c_b) = sin_cos_lanes(gather::<V>(tds, |td| td.q[3]));
+        let (s_g, c_g) = sin_cos_lanes(gather::<V>(tds, |td| td.q[4]));
 
         // mass_matrix (eq. 2).
         let s_ab = s_a * c_b + c_a * s_b;
         let s_ag = s_a * c_g + c_a * s_g;
         let c_bg = c_b * c_g + s_b * s_g;
-        let m11 = F64x4::splat(k.m11);
-        let zero = F64x4::splat(0.0);
-        let m13 = k.foot * s_a;
-        let m23 = k.foot * c_a;
-        let m33 = F64x4::splat(k.m33);
-        let m14 = k.shank * c_b;
-        let m24 = k.shank * s_b;
-        let m34 = k.l_f_shank * s_ab;
-        let m44 = F64x4::splat(k.m44);
-        let m15 = k.thigh * c_g;
-        let m25 = k.thigh * s_g;
-        let m35 = k.l_f_thigh * s_ag;
-        let m45 = k.l_s_thigh * c_bg;
-        let m55 = F64x4::splat(k.m55);
+        let m11 = V::splat(k.m11);
+        let zero = V::splat(0.0);
+        let m13 = V::splat(k.foot) * s_a;
+        let m23 = V::splat(k.foot) * c_a;
+        let m33 = V::splat(k.m33);
+        let m14 = V::splat(k.shank) * c_b;
+        let m24 = V::splat(k.shank) * s_b;
+        let m34 = V::splat(k.l_f_shank) * s_ab;
+        let m44 = V::splat(k.m44);
+        let m15 = V::splat(k.thigh) * c_g;
+        let m25 = V::splat(k.thigh) * s_g;
+        let m35 = V::splat(k.l_f_thigh) * s_ag;
+        let m45 = V::splat(k.l_s_thigh) * c_bg;
+        let m55 = V::splat(k.m55);
         #[rustfmt::skip]
         let m = [
             [m11, zero, m13, m14, m15],
@@ -617,9 +659,9 @@ impl Chunk {
         ];
 
         // constraint_jacobian (eq. 4).
-        let r = (1.0 - s) * l_f;
+        let r = (V::splat(1.0) - s) * l_f;
         let (c0, c1) = (r * s_a, r * c_a);
-        let one = F64x4::splat(1.0);
+        let one = V::splat(1.0);
         #[rustfmt::skip]
         let phi = [
             [one, zero, c0, zero, zero],
@@ -635,7 +677,7 @@ impl Chunk {
             };
         }
         let (v0, v1, v2) = (v!(0), v!(1), v!(2));
-        let f00 = m[2][2] - 2.0 * v2 + c0 * v0 + c1 * v1;
+        let f00 = m[2][2] - V::splat(2.0) * v2 + c0 * v0 + c1 * v1;
         let f10 = m[3][2] - v!(3);
         let f20 = m[4][2] - v!(4);
         let (f11, f21, f22) = (m[3][3], m[4][3], m[4][4]);
@@ -645,15 +687,15 @@ impl Chunk {
             [m[0][4], m[1][4]],
         ];
         let d0 = f00;
-        let r0 = 1.0 / d0;
+        let r0 = V::splat(1.0) / d0;
         let l10 = f10 * r0;
         let l20 = f20 * r0;
         let d1 = f11 - l10 * f10;
-        let r1 = 1.0 / d1;
+        let r1 = V::splat(1.0) / d1;
         let e21 = f21 - l20 * f10;
         let l21 = e21 * r1;
         let d2 = f22 - l20 * f20 - l21 * e21;
-        let r2 = 1.0 / d2;
+        let r2 = V::splat(1.0) / d2;
         ok = ok & d0.gt(zero) & d1.gt(zero) & d2.gt(zero);
         let mut x = [[zero; 2]; 3];
         for c in 0..2 {
@@ -685,8 +727,8 @@ impl Chunk {
         let a11 = s00 / det;
         #[rustfmt::skip]
         let pinv = [
-            [1.0 + c0 * x[0][0], c0 * x[0][1]],
-            [c1 * x[0][0], 1.0 + c1 * x[0][1]],
+            [V::splat(1.0) + c0 * x[0][0], c0 * x[0][1]],
+            [c1 * x[0][0], V::splat(1.0) + c1 * x[0][1]],
             [-x[0][0], -x[0][1]],
             [-x[1][0], -x[1][1]],
             [-x[2][0], -x[2][1]],
@@ -702,7 +744,7 @@ impl Chunk {
         // with the first product; `u.dot(v)` of length 5 starts from 0.0, of length 2 does not.
         let t = kinetic_energy(&m, &qd);
         // T finite and T >= f64::MIN_POSITIVE.
-        ok = ok & t.is_finite() & t.ge(F64x4::splat(f64::MIN_POSITIVE));
+        ok = ok & t.is_finite() & t.ge(V::splat(f64::MIN_POSITIVE));
 
         macro_rules! phi_qdot {
             ($i:expr) => {
@@ -726,14 +768,14 @@ impl Chunk {
         }
         let qdot_plus = [after!(0), after!(1), after!(2), after!(3), after!(4)];
         // (0.5 g.s_g).clamp(0.0, t): `if x < 0 { 0 }`, then `if x > t { t }`.
-        let tc = 0.5 * (g[0] * s_g[0] + g[1] * s_g[1]);
-        let tc = F64x4::select(tc.lt(zero), zero, tc);
-        let cmske = F64x4::select(tc.gt(t), t, tc);
+        let tc = V::splat(0.5) * (g[0] * s_g[0] + g[1] * s_g[1]);
+        let tc = V::select(tc.lt(zero), zero, tc);
+        let cmske = V::select(tc.gt(t), t, tc);
         // kinetic_energy(M, qdot+).max(0.0): x where x > 0, 0.0 where x < 0; a zero or NaN
         // goes to the scalar path.
         let t_plus = kinetic_energy(&m, &qdot_plus);
         ok = ok & (t_plus.gt(zero) | t_plus.lt(zero));
-        let kinetic_energy_after = F64x4::select(t_plus.lt(zero), zero, t_plus);
+        let kinetic_energy_after = V::select(t_plus.lt(zero), zero, t_plus);
         // M_e = (Phi^T S) Phi.
         macro_rules! phi_t_s {
             ($r:expr) => {
@@ -803,18 +845,18 @@ impl Chunk {
 /// `kinetic_energy(M, v) = 0.5 * v.dot(&(M * v))` as nalgebra sums: each row of `M v` from its
 /// first product on, the dot product of length 5 from 0.0.
 #[inline(always)]
-fn kinetic_energy(m: &[[F64x4; 5]; 5], v: &[F64x4; 5]) -> F64x4 {
-    let mut mv = [F64x4::splat(0.0); 5];
+fn kinetic_energy<V: Lanes>(m: &[[V; 5]; 5], v: &[V; 5]) -> V {
+    let mut mv = [V::splat(0.0); 5];
     for (y, row) in mv.iter_mut().zip(m) {
         *y = row[0] * v[0] + row[1] * v[1] + row[2] * v[2] + row[3] * v[3] + row[4] * v[4];
     }
     let [mv0, mv1, mv2, mv3, mv4] = mv;
-    let zero = F64x4::splat(0.0);
-    0.5 * (zero + v[0] * mv0 + v[1] * mv1 + v[2] * mv2 + v[3] * mv3 + v[4] * mv4)
+    let zero = V::splat(0.0);
+    V::splat(0.5) * (zero + v[0] * mv0 + v[1] * mv1 + v[2] * mv2 + v[3] * mv3 + v[4] * mv4)
 }
 
 /// One value of each of four touchdowns, as lanes.
 #[inline(always)]
-fn gather(tds: &[Touchdown; LANES], f: impl Fn(&Touchdown) -> f64) -> F64x4 {
-    F64x4([f(&tds[0]), f(&tds[1]), f(&tds[2]), f(&tds[3])])
+fn gather<V: Lanes>(tds: &[Touchdown], f: impl Fn(&Touchdown) -> f64) -> V {
+    V::from_fn(|l| f(&tds[l]))
 }

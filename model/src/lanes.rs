@@ -1,196 +1,89 @@
-//! Four `f64` lanes: the arithmetic of four touchdowns at once for [`crate::batch`].
+//! Lanes: the arithmetic of several touchdowns at once for [`crate::batch`] and
+//! [`crate::trig`].
 //!
-//! Every operation acts on each lane on its own with the IEEE 754 operation of the scalar
-//! code (`+ - * /`, negation, `abs`, comparisons, bit tests, selection): a lane's result is
-//! bit for bit what the same expression gives on `f64`. Nothing is fused (Rust never contracts `a * b + c`
-//! into a fused multiply-add, and no operation here asks for one) or reassociated. The lanes
-//! are a plain array, which LLVM compiles to SSE2 pairs, or to one AVX2 register where the
-//! caller is compiled with AVX2 (see [`crate::batch`]).
+//! [`Lanes`] is what the batched kernel needs of a vector of `f64`: every operation acts on
+//! each lane on its own with the IEEE 754 operation of the scalar code (`+ - * /`, negation,
+//! `abs`, comparisons, bit tests, selection), so that a lane's result is bit for bit what the
+//! same expression gives on `f64`. Nothing is fused (Rust never contracts `a * b + c` into a
+//! fused multiply-add, and no operation here asks for one) or reassociated. Two kinds:
+//!
+//! * [`F64x4`] ([`four`]): four lanes as a plain array, which LLVM compiles to SSE2 pairs, or
+//!   to one AVX2 register where the caller is compiled with AVX2.
+//! * [`F64x8`] ([`eight`], x86-64 only): eight lanes in one AVX-512 register, each operation
+//!   one AVX-512F instruction.
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
-/// Number of lanes.
-pub const LANES: usize = 4;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod eight;
+pub(crate) mod four;
 
-/// Four `f64`, one per touchdown of a chunk.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(32))]
-pub struct F64x4(pub [f64; LANES]);
+#[cfg(target_arch = "x86_64")]
+pub(crate) use eight::F64x8;
+pub(crate) use four::F64x4;
 
-/// A per-lane truth value: all bits set where true, none where false (the form of a vector
-/// comparison's result).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Mask4([u64; LANES]);
+/// A vector of [`Lanes::N`] `f64`, one per touchdown of a chunk, with the scalar operations
+/// lane by lane (see the module documentation).
+pub(crate) trait Lanes:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// Number of lanes, a multiple of 4.
+    const N: usize;
+    /// A per-lane truth value.
+    type Mask: LaneMask;
+    /// `N` values of `T`, one per lane.
+    type Array<T: Copy>: Copy + AsRef<[T]>;
 
-impl F64x4 {
+    /// `[f(0), f(1), .., f(N - 1)]`, called in that order.
+    fn array<T: Copy>(f: impl FnMut(usize) -> T) -> Self::Array<T>;
+    /// `f(l)` in lane `l`, called for `l = 0, 1, ..` in order.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
     /// The same value in every lane.
-    #[inline(always)]
-    pub fn splat(x: f64) -> Self {
-        F64x4([x; LANES])
-    }
-
+    fn splat(x: f64) -> Self;
     /// Lane `l`.
-    #[inline(always)]
-    pub fn lane(self, l: usize) -> f64 {
-        self.0[l]
-    }
-
-    #[inline(always)]
-    fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let (a, b) = (self.0, other.0);
-        F64x4([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
-    }
-
-    #[inline(always)]
-    fn test(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        let bits = |t: bool| if t { u64::MAX } else { 0 };
-        Mask4([
-            bits(f(a[0], b[0])),
-            bits(f(a[1], b[1])),
-            bits(f(a[2], b[2])),
-            bits(f(a[3], b[3])),
-        ])
-    }
-
+    fn lane(self, l: usize) -> f64;
+    /// Lanes `4 q .. 4 q + 4`.
+    fn quarter(self, q: usize) -> [f64; 4];
     /// `|x|` per lane ([`f64::abs`]: clears the sign bit).
-    #[inline(always)]
-    pub fn abs(self) -> Self {
-        let a = self.0;
-        F64x4([a[0].abs(), a[1].abs(), a[2].abs(), a[3].abs()])
-    }
-
+    fn abs(self) -> Self;
     /// `x > y` per lane (false where either is NaN).
-    #[inline(always)]
-    pub fn gt(self, other: Self) -> Mask4 {
-        self.test(other, |a, b| a > b)
-    }
-
+    fn gt(self, other: Self) -> Self::Mask;
     /// `x < y` per lane (false where either is NaN).
-    #[inline(always)]
-    pub fn lt(self, other: Self) -> Mask4 {
-        self.test(other, |a, b| a < b)
-    }
-
+    fn lt(self, other: Self) -> Self::Mask;
     /// `x >= y` per lane (false where either is NaN).
-    #[inline(always)]
-    pub fn ge(self, other: Self) -> Mask4 {
-        self.test(other, |a, b| a >= b)
-    }
-
+    fn ge(self, other: Self) -> Self::Mask;
     /// `x <= y` per lane (false where either is NaN).
-    #[inline(always)]
-    pub fn le(self, other: Self) -> Mask4 {
-        self.test(other, |a, b| a <= b)
-    }
+    fn le(self, other: Self) -> Self::Mask;
+    /// Per lane: whether `x.to_bits() & bit` is nonzero (for a bit of an integer held in the
+    /// significand, as [`crate::trig`] holds the quadrant).
+    fn bit_set(self, bit: u64) -> Self::Mask;
+    /// `if mask { a } else { b }` per lane.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
 
     /// [`f64::is_finite`] per lane: `|x| < inf`.
     #[inline(always)]
-    pub fn is_finite(self) -> Mask4 {
-        self.abs().lt(F64x4::splat(f64::INFINITY))
-    }
-
-    /// Per lane: whether `x.to_bits() & bit` is nonzero (for a bit of an integer held in the
-    /// significand, as [`crate::trig`] holds the quadrant).
-    #[inline(always)]
-    pub fn bit_set(self, bit: u64) -> Mask4 {
-        let a = self.0;
-        let test = |x: f64| if x.to_bits() & bit != 0 { u64::MAX } else { 0 };
-        Mask4([test(a[0]), test(a[1]), test(a[2]), test(a[3])])
-    }
-
-    /// `if mask { a } else { b }` per lane.
-    #[inline(always)]
-    pub fn select(mask: Mask4, a: Self, b: Self) -> Self {
-        let (m, a, b) = (mask.0, a.0, b.0);
-        let pick = |m: u64, a: f64, b: f64| f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
-        F64x4([
-            pick(m[0], a[0], b[0]),
-            pick(m[1], a[1], b[1]),
-            pick(m[2], a[2], b[2]),
-            pick(m[3], a[3], b[3]),
-        ])
+    fn is_finite(self) -> Self::Mask {
+        self.abs().lt(Self::splat(f64::INFINITY))
     }
 }
 
-impl Mask4 {
+/// A per-lane truth value of [`Lanes`].
+pub(crate) trait LaneMask:
+    Copy + BitAnd<Output = Self> + BitOr<Output = Self> + BitXor<Output = Self>
+{
     /// Lane `l`.
-    #[inline(always)]
-    pub fn lane(self, l: usize) -> bool {
-        self.0[l] != 0
-    }
-
+    fn lane(self, l: usize) -> bool;
     /// Whether every lane is true.
-    #[inline(always)]
-    pub fn all(self) -> bool {
-        let m = self.0;
-        (m[0] & m[1] & m[2] & m[3]) != 0
-    }
-}
-
-impl BitAnd for Mask4 {
-    type Output = Mask4;
-    #[inline(always)]
-    fn bitand(self, other: Mask4) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        Mask4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
-    }
-}
-
-impl BitOr for Mask4 {
-    type Output = Mask4;
-    #[inline(always)]
-    fn bitor(self, other: Mask4) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        Mask4([a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]])
-    }
-}
-
-impl BitXor for Mask4 {
-    type Output = Mask4;
-    #[inline(always)]
-    fn bitxor(self, other: Mask4) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        Mask4([a[0] ^ b[0], a[1] ^ b[1], a[2] ^ b[2], a[3] ^ b[3]])
-    }
-}
-
-macro_rules! binary {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F64x4 {
-            type Output = F64x4;
-            #[inline(always)]
-            fn $method(self, other: F64x4) -> F64x4 {
-                self.zip(other, |a, b| a $op b)
-            }
-        }
-        impl $trait<f64> for F64x4 {
-            type Output = F64x4;
-            #[inline(always)]
-            fn $method(self, other: f64) -> F64x4 {
-                self.zip(F64x4::splat(other), |a, b| a $op b)
-            }
-        }
-        impl $trait<F64x4> for f64 {
-            type Output = F64x4;
-            #[inline(always)]
-            fn $method(self, other: F64x4) -> F64x4 {
-                F64x4::splat(self).zip(other, |a, b| a $op b)
-            }
-        }
-    };
-}
-
-binary!(Add, add, +);
-binary!(Sub, sub, -);
-binary!(Mul, mul, *);
-binary!(Div, div, /);
-
-impl Neg for F64x4 {
-    type Output = F64x4;
-    #[inline(always)]
-    fn neg(self) -> F64x4 {
-        let a = self.0;
-        F64x4([-a[0], -a[1], -a[2], -a[3]])
-    }
+    fn all(self) -> bool;
+    /// Whether lanes `4 q .. 4 q + 4` are all true.
+    fn quarter_all(self, q: usize) -> bool;
 }

@@ -1,8 +1,9 @@
 //! Sine and cosine of one angle together: the only trigonometry of the mass matrix (eq. 2) and
 //! the contact Jacobian (eq. 4).
 //!
-//! [`sin_cos`] on one `f64` and its four-lane form for [`crate::batch`] are one generic
-//! function (`kernel`), instantiated for `f64` and for four lanes (the batch's `F64x4`): the
+//! [`sin_cos`] on one `f64` and its lane form for [`crate::batch`] are one generic function
+//! (`kernel`), instantiated for `f64` and for the batch's lanes (four, `F64x4`, and eight in
+//! AVX-512 registers, `F64x8`): the
 //! same IEEE 754 operations (plain `+ - *`, no fused multiply-add, no reassociation) in the
 //! same order, so a lane's result is the scalar one bit for bit by construction.
 //! `model/tests/model/trig.rs` checks it anyway, and the batch tests check the whole model
@@ -50,8 +51,9 @@
 //! to `2^17` (where the reduction cancels most), tiny and subnormal angles, the bounds `2^-27`
 //! and `2^17`, `+-0`, the infinities and NaN. Every sine and cosine is within 1 ulp of glibc's
 //! (distance of the bit patterns as ordered integers; about 1.3% of the sines and of the
-//! cosines differ from glibc's, by that 1 ulp), and the four-lane form, on the portable code
-//! path and on AVX2, equals [`sin_cos`] bit for bit on all of them. `sin(-0.0)` is `-0.0`.
+//! cosines differ from glibc's, by that 1 ulp), and the lane form, on the portable code path,
+//! on AVX2 and on AVX-512 (where the CPU has them), equals [`sin_cos`] bit for bit on all of
+//! them. `sin(-0.0)` is `-0.0`.
 //!
 //! The coefficients, the per-`k` reduction bound and a comparison with exact values (at most
 //! 0.76 ulp from the exact sine and cosine on 184 000 angles; glibc's at most 0.51) come from
@@ -61,7 +63,9 @@
 use std::ops::{Add, BitXor, Mul, Neg, Sub};
 
 use crate::batch::CodePath;
-use crate::lanes::{F64x4, LANES, Mask4};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F64x8;
+use crate::lanes::{F64x4, LaneMask, Lanes};
 
 /// `(sin x, cos x)`, within 1 ulp of glibc's `sin` and `cos` (see the module documentation);
 /// `(x, 1.0)` for `|x| < 2^-27`, the C library's values for `|x| > 2^17`, infinities and NaN.
@@ -70,57 +74,85 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= BOUND { kernel(x) } else { libm(x) }
 }
 
-/// [`sin_cos`] of four angles at once, lane by lane bit for bit [`sin_cos`].
+/// [`sin_cos`] of the lanes' angles, lane by lane bit for bit [`sin_cos`].
 #[inline(always)]
-pub(crate) fn sin_cos_x4(x: F64x4) -> (F64x4, F64x4) {
-    let (mut s, mut c) = kernel(x);
-    if !x.abs().le(F64x4::splat(BOUND)).all() {
-        out_of_range(x, &mut s, &mut c);
+pub(crate) fn sin_cos_lanes<V: Lanes>(x: V) -> (V, V) {
+    let (s, c) = kernel(x);
+    if x.abs().le(V::splat(BOUND)).all() {
+        (s, c)
+    } else {
+        out_of_range(x, s, c)
     }
-    (s, c)
 }
 
 /// The lanes whose angle is outside the kernel's range, from the C library as in [`sin_cos`].
 #[cold]
 #[inline(never)]
-fn out_of_range(x: F64x4, s: &mut F64x4, c: &mut F64x4) {
-    for (l, &xl) in x.0.iter().enumerate() {
+fn out_of_range<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
+    let pairs = V::array(|l| {
+        let xl = x.lane(l);
         if xl.abs() <= BOUND {
-            continue;
+            (s.lane(l), c.lane(l))
+        } else {
+            libm(xl)
         }
-        (s.0[l], c.0[l]) = libm(xl);
-    }
+    });
+    let pairs = pairs.as_ref();
+    (V::from_fn(|l| pairs[l].0), V::from_fn(|l| pairs[l].1))
 }
 
 /// The four-lane form on a chosen code path, for the tests: `[(sin, cos); 4]`.
+/// [`CodePath::Detected`] takes the eight AVX-512 lanes (the four angles twice) where the CPU
+/// has AVX-512F, as the batch does.
 #[doc(hidden)]
-pub fn sin_cos_lanes_via(path: CodePath, x: [f64; LANES]) -> [(f64, f64); LANES] {
+pub fn sin_cos_lanes_via(path: CodePath, x: [f64; 4]) -> [(f64, f64); 4] {
     #[cfg(target_arch = "x86_64")]
-    if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (just checked).
-        return unsafe { lanes_avx2(x) };
+    {
+        if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (just checked).
+            let both = unsafe { lanes_avx512(x) };
+            return [0, 1, 2, 3].map(|l| {
+                let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+                assert_eq!(
+                    bits(both[l]),
+                    bits(both[l + 4]),
+                    "a lane depends on another"
+                );
+                both[l]
+            });
+        }
+        if path != CodePath::Portable && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (just checked).
+            return unsafe { lanes_avx2(x) };
+        }
     }
     let _ = path;
     lanes(x)
 }
 
 #[inline(always)]
-fn lanes(x: [f64; LANES]) -> [(f64, f64); LANES] {
-    let (s, c) = sin_cos_x4(F64x4(x));
-    [
-        (s.0[0], c.0[0]),
-        (s.0[1], c.0[1]),
-        (s.0[2], c.0[2]),
-        (s.0[3], c.0[3]),
-    ]
+fn lanes(x: [f64; 4]) -> [(f64, f64); 4] {
+    let (s, c) = sin_cos_lanes(F64x4::from_fn(|l| x[l]));
+    [0, 1, 2, 3].map(|l| (s.lane(l), c.lane(l)))
 }
 
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn lanes_avx2(x: [f64; LANES]) -> [(f64, f64); LANES] {
+unsafe fn lanes_avx2(x: [f64; 4]) -> [(f64, f64); 4] {
     lanes(x)
+}
+
+/// `x` twice in eight lanes.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn lanes_avx512(x: [f64; 4]) -> [(f64, f64); 8] {
+    let (s, c) = sin_cos_lanes(F64x8::from_fn(|l| x[l % 4]));
+    [0, 1, 2, 3, 4, 5, 6, 7].map(|l| (s.lane(l), c.lane(l)))
 }
 
 /// Largest `|x|` of the kernel: `|k| <= 2^17 2/pi + 1 < 2^17` keeps `k P1`, `k P2` exact.
@@ -193,27 +225,28 @@ impl Real for f64 {
     }
 }
 
-impl Real for F64x4 {
-    type Mask = Mask4;
+/// The lanes, each with its own operations (the same as on `f64`, [`crate::lanes`]).
+impl<V: Lanes> Real for V {
+    type Mask = V::Mask;
     #[inline(always)]
     fn splat(x: f64) -> Self {
-        F64x4::splat(x)
+        <V as Lanes>::splat(x)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        F64x4::abs(self)
+        <V as Lanes>::abs(self)
     }
     #[inline(always)]
-    fn lt(self, other: Self) -> Mask4 {
-        F64x4::lt(self, other)
+    fn lt(self, other: Self) -> V::Mask {
+        <V as Lanes>::lt(self, other)
     }
     #[inline(always)]
-    fn bit_set(self, bit: u64) -> Mask4 {
-        F64x4::bit_set(self, bit)
+    fn bit_set(self, bit: u64) -> V::Mask {
+        <V as Lanes>::bit_set(self, bit)
     }
     #[inline(always)]
-    fn select(mask: Mask4, a: Self, b: Self) -> Self {
-        F64x4::select(mask, a, b)
+    fn select(mask: V::Mask, a: Self, b: Self) -> Self {
+        <V as Lanes>::select(mask, a, b)
     }
 }
 

@@ -41,9 +41,10 @@ pub fn evaluate_rows(rows: Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(u
 }
 
 /// Evaluates the rows of one run; returns the messages of the rejected ones. Rows that share
-/// their options go through [`evaluate_fours_with`] (four touchdowns at a time, the same bits
-/// as [`evaluate_with`] for each, written four rows at a time where all four stuck), rows with
-/// options of their own through [`evaluate_with`].
+/// their options go through [`evaluate_fours_with`] (eight touchdowns at a time in AVX-512
+/// lanes, or four in AVX2 lanes, the same bits as [`evaluate_with`] for each, written four
+/// rows at a time where all four stuck), rows with options of their own through
+/// [`evaluate_with`].
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
     let (start, len) = (rows.start(), rows.len());

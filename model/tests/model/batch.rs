@@ -6,8 +6,9 @@
 //! rad, velocities from 1e-3 to 1e3 times the usual, zero components, heel and toe strikes),
 //! with every kind of rejected touchdown mixed into the chunks of four: NaN and infinite
 //! coordinates, velocities and strike indices, strike indices outside `[0, 1]`, zero, vanishing
-//! (`T` below the smallest normal number) and overflowing velocities. Both code paths (AVX2
-//! where the CPU has it, and the portable one), every batch length from 0 to 9, and the order
+//! (`T` below the smallest normal number) and overflowing velocities. Every code path
+//! (`CodePath::Detected`: eight AVX-512 lanes where the CPU has AVX-512F; `CodePath::Avx2`:
+//! four AVX2 lanes; the portable one), every batch length from 0 to 9, and the order
 //! in which the callbacks are called. The lanes must also do the work: almost every valid
 //! touchdown's report comes from them, not from the scalar fallback.
 //!
@@ -187,7 +188,7 @@ fn check_batch(body: &Body, tds: &[Touchdown]) -> (usize, usize) {
     let want: Vec<Outcome> = tds.iter().map(|td| evaluate(body, td)).collect();
     let valid = want.iter().filter(|r| r.is_ok()).count();
     let mut in_lanes = usize::MAX;
-    for path in [CodePath::Detected, CodePath::Portable] {
+    for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
         let (got, lanes) = run(path, body, tds);
         for (i, td) in tds.iter().enumerate() {
             assert_same(i, td, &want[i], &got[i]);
@@ -382,7 +383,7 @@ fn batched_variants_are_evaluate_with_s_bit_for_bit() {
                 .filter(|r| r.as_ref().is_ok_and(|v| v.slid))
                 .count();
             let valid = want.iter().filter(|r| r.is_ok()).count();
-            for path in [CodePath::Detected, CodePath::Portable] {
+            for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
                 let mut got: Vec<VariantOutcome> = Vec::with_capacity(n);
                 let mut asked = 0;
                 let in_lanes = evaluate_each_with_via(
@@ -501,7 +502,7 @@ fn fours_are_evaluate_with_s_bit_for_bit() {
                 .iter()
                 .map(|td| evaluate_with(&body, td, &options))
                 .collect();
-            for path in [CodePath::Detected, CodePath::Portable] {
+            for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
                 let mut asked = 0;
                 let mut covered = 0;
                 let mut counted = 0;

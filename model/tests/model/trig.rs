@@ -97,7 +97,7 @@ impl Tally {
         let mut x = [0.3, -1.2, 2.5, -3.0];
         x[..self.pending.len()].copy_from_slice(&self.pending);
         self.pending.clear();
-        for path in [CodePath::Portable, CodePath::Detected] {
+        for path in [CodePath::Portable, CodePath::Avx2, CodePath::Detected] {
             let lanes = sin_cos_lanes_via(path, x);
             for (&x, lane) in x.iter().zip(lanes) {
                 let scalar = sin_cos(x);
