@@ -413,13 +413,14 @@ fn runs_in_lanes(options: &ImpactOptions) -> bool {
 /// What [`each`] does with the chunks and the touchdowns it evaluates.
 trait Handler {
     /// Whether [`Handler::quarter`] takes a chunk's lanes four at a time (then a quarter it
-    /// refuses, the rare case, goes lane by lane in a loop, not in inlined copies of
-    /// [`Handler::one`]).
+    /// refuses, the rare case, goes through [`evaluate`] touchdown by touchdown, so that no
+    /// lane's whole report is ever taken from the lanes and LLVM drops the chunk's `M_e` and
+    /// `P_c`).
     const TAKES_QUARTERS: bool;
 
     /// Lanes `4 q .. 4 q + 4` of the chunk at `i` (touchdowns `i + 4 q ..`), evaluated in the
     /// lanes: returns whether they were taken whole; if not, [`each`] hands them over one by
-    /// one with [`Handler::one`].
+    /// one with [`Handler::one`], each with [`evaluate`]'s outcome.
     fn quarter<V: Lanes>(&mut self, i: usize, chunk: &Chunk<V>, q: usize) -> bool;
 
     /// Touchdown `i` with its outcome (its report from the lanes, or from [`evaluate`]).
@@ -548,11 +549,12 @@ where
                 if handler.quarter(i, &chunk, q) {
                     in_lanes += 4;
                 } else {
-                    // A loop, the rare case: one copy of the hand-over, not one inlined per
-                    // lane.
+                    // The rare case: the quarter's touchdowns through the scalar path, so
+                    // that no lane's whole report (`M_e`, `P_c`) is needed and the chunk's
+                    // matrices are not computed.
                     #[allow(clippy::needless_range_loop)]
                     for l in 4 * q..4 * q + 4 {
-                        hand_over!(l);
+                        handler.one(i + l, &tds[l], scalar(body, &tds[l]));
                     }
                 }
             }
