@@ -46,11 +46,11 @@
 //! touchdowns after the last whole chunk go to [`evaluate`] as well.
 //!
 //! On x86-64 the chunks are of eight lanes in AVX-512 registers when the CPU has AVX-512F
-//! ([`crate::lanes`]' `F64x8`, one AVX-512F instruction per operation), else of four lanes as
-//! AVX2 code when it has AVX2, else of four lanes in SSE2 pairs (checked once per call). All
-//! three have the same IEEE 754 operations, only of different widths, and no fused
-//! multiply-add is involved. [`evaluate_fours_with`] hands an eight-lane chunk over as two
-//! fours. Like [`evaluate`], nothing is allocated.
+//! (`F64x8` of `model/src/lanes/eight.rs`, one AVX-512F instruction per operation), else of
+//! four lanes as AVX2 code when it has AVX2, else of four lanes in SSE2 pairs (checked once
+//! per call). All three have the same IEEE 754 operations, only of different widths, and no
+//! fused multiply-add is involved. [`evaluate_fours_with`] hands an eight-lane chunk over as
+//! two fours. Like [`evaluate`], nothing is allocated.
 
 use nalgebra::{Matrix5, Vector2, Vector5};
 
