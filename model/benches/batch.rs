@@ -36,7 +36,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use footstrike_model::{
     Body, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, TouchdownError,
     VariantReport, evaluate, evaluate_each, evaluate_each_via, evaluate_each_with,
-    evaluate_fours_with, evaluate_fours_with_via, evaluate_many,
+    evaluate_fours_with_via, evaluate_many,
 };
 use footstrike_testkit::bench::{ThreadCpuTime, varied_touchdowns};
 
@@ -162,34 +162,25 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
             )
         })
     });
-    group.bench_function("batch_avx2/report", |b| {
-        b.iter(|| {
-            let tds = black_box(&tds);
-            evaluate_each_via(
-                CodePath::Avx2,
-                black_box(&body),
-                N,
-                |i| tds[i],
-                |_, r| {
-                    let _ = black_box(r);
-                },
-            )
-        })
-    });
-    group.bench_function("batch_portable/report", |b| {
-        b.iter(|| {
-            let tds = black_box(&tds);
-            evaluate_each_via(
-                CodePath::Portable,
-                black_box(&body),
-                N,
-                |i| tds[i],
-                |_, r| {
-                    let _ = black_box(r);
-                },
-            )
-        })
-    });
+    for (name, path) in [
+        ("batch_avx2/report", CodePath::Avx2),
+        ("batch_portable/report", CodePath::Portable),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let tds = black_box(&tds);
+                evaluate_each_via(
+                    path,
+                    black_box(&body),
+                    N,
+                    |i| tds[i],
+                    |_, r| {
+                        let _ = black_box(r);
+                    },
+                )
+            })
+        });
+    }
 
     let mut out: Vec<Result<ImpactReport, TouchdownError>> =
         vec![Err(TouchdownError::ZeroKineticEnergy); N];
@@ -241,39 +232,29 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
             black_box(&mut arrays);
         })
     });
-    group.bench_function("fours/arrays", |b| {
-        b.iter(|| {
-            let tds = black_box(&tds);
-            evaluate_fours_with(
-                black_box(&body),
-                black_box(&options),
-                N,
-                |i| tds[i],
-                |i, handed| match handed {
-                    Handed::Four(f) => arrays.set_four(i, f),
-                    Handed::One(r) => arrays.set(i, r),
-                },
-            );
-            black_box(&mut arrays);
-        })
-    });
-    group.bench_function("fours_avx2/arrays", |b| {
-        b.iter(|| {
-            let tds = black_box(&tds);
-            evaluate_fours_with_via(
-                CodePath::Avx2,
-                black_box(&body),
-                black_box(&options),
-                N,
-                |i| tds[i],
-                |i, handed| match handed {
-                    Handed::Four(f) => arrays.set_four(i, f),
-                    Handed::One(r) => arrays.set(i, r),
-                },
-            );
-            black_box(&mut arrays);
-        })
-    });
+    // `evaluate_fours_with` is `evaluate_fours_with_via(CodePath::Detected, ..)`.
+    for (name, path) in [
+        ("fours/arrays", CodePath::Detected),
+        ("fours_avx2/arrays", CodePath::Avx2),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let tds = black_box(&tds);
+                evaluate_fours_with_via(
+                    path,
+                    black_box(&body),
+                    black_box(&options),
+                    N,
+                    |i| tds[i],
+                    |i, handed| match handed {
+                        Handed::Four(f) => arrays.set_four(i, f),
+                        Handed::One(r) => arrays.set(i, r),
+                    },
+                );
+                black_box(&mut arrays);
+            })
+        });
+    }
     group.finish();
 }
 
