@@ -24,14 +24,14 @@
 //! velocities) mixed into the chunks, and every batch length from 0 to 9, on each code path
 //! the CPU has ([`CodePath`]: eight AVX-512 lanes, four AVX2 lanes, four portable lanes); and
 //! the variants' reports against [`evaluate_with`]'s, for options of both kinds and invalid
-//! ones. On a CPU without AVX-512F the tests run the eight-lane path as the AVX2 one (which is
-//! what [`CodePath::Detected`] then takes).
+//! ones. On a CPU without AVX-512F, [`CodePath::Detected`] is the AVX2 path, so the eight
+//! lanes are tested only where the CPU has them.
 //!
 //! ## How
 //!
 //! The touchdowns go through in chunks of four or eight, one `f64` lane each: the three
-//! `sin_cos` of each touchdown in lanes ([`crate::trig`]'s lane form: the operations of the scalar
-//! `sin_cos` that [`evaluate`] calls), then eq. (2), (4) and the contact-point elimination
+//! `sin_cos` of each touchdown in lanes ([`crate::trig`]'s lane form: the operations of the
+//! scalar `sin_cos` that [`evaluate`] calls), then eq. (2), (4) and the contact-point elimination
 //! of [`crate::impact`] (one `L D L^T` solve of `M_ff`, the Schur complement `S = A^-1`,
 //! `Phi^+`, `P_c`), then `T`, `g = Phi qdot-`, `Lambda = -S g`,
 //! `qdot+ = qdot- - Phi^+ g`, `T_c`, `T+`, `M_e = Phi^T S Phi` and `mu_c` (eq. 6-13), each
@@ -70,7 +70,7 @@ use crate::trig::sin_cos_lanes;
 /// &touchdown(i)))` for every `i`, computed four or eight at a time.
 ///
 /// `touchdown` is called once for each `i`, in increasing order, and so is `result`;
-/// `touchdown(i)` comes before `result(i, ..)`, at most four indices ahead. The callbacks let
+/// `touchdown(i)` comes before `result(i, ..)`, at most eight indices ahead. The callbacks let
 /// a caller read its inputs from and write its outputs to wherever they live (columns of an
 /// array, say) without an intermediate buffer.
 ///

@@ -3,9 +3,9 @@
 //!
 //! [`sin_cos`] on one `f64` and its lane form for [`crate::batch`] are one generic function
 //! (`kernel`), instantiated for `f64` and for the batch's lanes (four, `F64x4`, and eight in
-//! AVX-512 registers, `F64x8`): the
-//! same IEEE 754 operations (plain `+ - *`, no fused multiply-add, no reassociation) in the
-//! same order, so a lane's result is the scalar one bit for bit by construction.
+//! AVX-512 registers, `F64x8`): the same IEEE 754 operations (plain `+ - *`, no fused
+//! multiply-add, no reassociation) in the same order, so a lane's result is the scalar one bit
+//! for bit by construction.
 //! `model/tests/model/trig.rs` checks it anyway, and the batch tests check the whole model
 //! through both paths.
 //!

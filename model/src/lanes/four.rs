@@ -176,13 +176,6 @@ macro_rules! binary {
                 self.zip(F64x4::splat(other), |a, b| a $op b)
             }
         }
-        impl $trait<F64x4> for f64 {
-            type Output = F64x4;
-            #[inline(always)]
-            fn $method(self, other: F64x4) -> F64x4 {
-                F64x4::splat(self).zip(other, |a, b| a $op b)
-            }
-        }
     };
 }
 
