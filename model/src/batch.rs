@@ -47,8 +47,8 @@
 //!
 //! On x86-64 the chunks are of eight lanes in AVX-512 registers when the CPU has AVX-512F
 //! (`F64x8` of `model/src/lanes/eight.rs`, one AVX-512F instruction per operation), else of
-//! four lanes as AVX2 code when it has AVX2, else of four lanes in SSE2 pairs (checked once
-//! per call). All three have the same IEEE 754 operations, only of different widths, and no
+//! four lanes in AVX registers when it has AVX2 (`F64x4Avx` of `model/src/lanes/avx2.rs`),
+//! else of four lanes in SSE2 pairs (checked once per call). All three have the same IEEE 754 operations, only of different widths, and no
 //! fused multiply-add is involved. [`evaluate_fours_with`] hands an eight-lane chunk over as
 //! two fours. Like [`evaluate`], nothing is allocated.
 
@@ -59,9 +59,9 @@ use crate::contact::{NORMAL, TANGENTIAL};
 use crate::error::TouchdownError;
 use crate::general::{VariantReport, evaluate_with, starts_from_the_paper, with_paper_report};
 use crate::impact::{ImpactReport, Touchdown, evaluate};
-#[cfg(target_arch = "x86_64")]
-use crate::lanes::F64x8;
 use crate::lanes::{F64x4, LaneMask, Lanes};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{F64x4Avx, F64x8};
 use crate::mass_matrix::Coefficients;
 use crate::options::ImpactOptions;
 use crate::trig::sin_cos_lanes;
@@ -486,7 +486,8 @@ where
     each::<F64x4, T, H>(body, n, touchdown, handler)
 }
 
-/// [`each`] in four lanes compiled for AVX2.
+/// [`each`] in four AVX lanes ([`F64x4Avx`]), compiled for AVX2 so that the lanes' intrinsics
+/// are inlined.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -497,7 +498,7 @@ where
     T: FnMut(usize) -> Touchdown,
     H: Handler,
 {
-    each::<F64x4, T, H>(body, n, touchdown, handler)
+    each::<F64x4Avx, T, H>(body, n, touchdown, handler)
 }
 
 /// [`each`] in eight AVX-512 lanes ([`F64x8`]), compiled for AVX-512F so that the lanes'

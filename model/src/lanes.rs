@@ -5,19 +5,29 @@
 //! each lane on its own with the IEEE 754 operation of the scalar code (`+ - * /`, negation,
 //! `abs`, comparisons, bit tests, selection), so that a lane's result is bit for bit what the
 //! same expression gives on `f64`. Nothing is fused (Rust never contracts `a * b + c` into a
-//! fused multiply-add, and no operation here asks for one) or reassociated. Two kinds:
+//! fused multiply-add, and no operation here asks for one) or reassociated. Three kinds:
 //!
-//! * [`F64x4`] ([`four`]): four lanes as a plain array, which LLVM compiles to SSE2 pairs, or
-//!   to one AVX2 register where the caller is compiled with AVX2.
+//! * [`F64x4`] ([`four`]): four lanes as a plain array, the portable code (SSE2 pairs on
+//!   x86-64).
+//! * [`F64x4Avx`] ([`avx2`], x86-64 only): four lanes in one AVX register, each operation one
+//!   AVX or AVX2 instruction.
 //! * [`F64x8`] ([`eight`], x86-64 only): eight lanes in one AVX-512 register, each operation
 //!   one AVX-512F instruction.
+//!
+//! Both register types are the intrinsics themselves rather than arrays that LLVM vectorises:
+//! from arrays, LLVM made slower code (for AVX-512 gathers, scatters and mask moves; for AVX2
+//! parts of the kernel in 128-bit halves and scalars).
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
 #[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2;
+#[cfg(target_arch = "x86_64")]
 pub(crate) mod eight;
 pub(crate) mod four;
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx2::F64x4Avx;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use eight::F64x8;
 pub(crate) use four::F64x4;

@@ -63,9 +63,9 @@
 use std::ops::{Add, BitXor, Mul, Neg, Sub};
 
 use crate::batch::CodePath;
-#[cfg(target_arch = "x86_64")]
-use crate::lanes::F64x8;
 use crate::lanes::{F64x4, LaneMask, Lanes};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{F64x4Avx, F64x8};
 
 /// `(sin x, cos x)`, within 1 ulp of glibc's `sin` and `cos` (see the module documentation);
 /// `(x, 1.0)` for `|x| < 2^-27`, the C library's values for `|x| > 2^17`, infinities and NaN.
@@ -141,7 +141,8 @@ fn lanes(x: [f64; 4]) -> [(f64, f64); 4] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn lanes_avx2(x: [f64; 4]) -> [(f64, f64); 4] {
-    lanes(x)
+    let (s, c) = sin_cos_lanes(F64x4Avx::from_fn(|l| x[l]));
+    [0, 1, 2, 3].map(|l| (s.lane(l), c.lane(l)))
 }
 
 /// `x` twice in eight lanes.

@@ -1,5 +1,5 @@
-//! Four `f64` lanes as a plain array: SSE2 pairs, or one AVX2 register where the caller is
-//! compiled with AVX2.
+//! Four `f64` lanes as a plain array: the portable lanes, which LLVM compiles to SSE2 pairs
+//! on x86-64 (the AVX2 path has lanes of its own, [`super::avx2`]).
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
