@@ -1,11 +1,13 @@
 //! Sine and cosine of one angle together: the only trigonometry of the mass matrix (eq. 2) and
 //! the contact Jacobian (eq. 4).
 //!
-//! [`sin_cos`] on one `f64` and its lane form for [`crate::batch`] are one generic function
-//! (`kernel`), instantiated for `f64` and for the batch's lanes (four, `F64x4`, and eight in
-//! AVX-512 registers, `F64x8`): the same IEEE 754 operations (plain `+ - *`, no fused
-//! multiply-add, no reassociation) in the same order, so a lane's result is the scalar one bit
-//! for bit by construction.
+//! [`sin_cos`] on one `f64` and its lane form for [`crate::batch`] are generic functions
+//! (`kernel`, and `short` for the angles of a leg), instantiated for `f64` and for the batch's
+//! lanes (four, `F64x4` and `F64x4Avx`, and eight in AVX-512 registers, `F64x8`): the same
+//! IEEE 754 operations (plain `+ - *`, no fused multiply-add, no reassociation) in the same
+//! order, so a lane's result is the scalar one bit for bit by construction (`short` is the
+//! kernel's result bit for bit where it applies, so a lane that takes the kernel because
+//! another lane of its chunk is out of `short`'s range still has the scalar value).
 //! `model/tests/model/trig.rs` checks it anyway, and the batch tests check the whole model
 //! through both paths.
 //!
@@ -36,6 +38,14 @@
 //!   error (`(1 - w) - z/2` is exact for `w = 1 - z/2 >= 1/2`).
 //! * **Quadrant**: with `n = k mod 4`, `(sin x, cos x)` is `(s, c)`, `(c, -s)`, `(-s, -c)` or
 //!   `(-c, s)` for `n = 0, 1, 2, 3`, chosen per lane by masks.
+//! * **Short form** for `2^-27 <= |x| <= 0.785` (every angle of the recorded touchdowns in
+//!   `data/gait/`, within `|x| <= 0.72`): there `|x| 2/pi < 1/2`, so `k = +0`, and the reduction
+//!   gives `hi = x` and `lo = +0` exactly with quadrant 0. The terms in `lo` then add a signed
+//!   zero to a nonzero value, which changes nothing, so `sin x = x + x^3 S(z)` and `cos x =
+//!   (1 - z/2) + z^2 C(z)` (with the rounding error of `1 - z/2`) give the full kernel's values
+//!   bit for bit with about 40 fewer operations; the lanes take it when all their angles are in
+//!   its range. `the_short_form_is_the_kernel_bit_for_bit_on_its_range` (a unit test of this
+//!   module) checks this on about five million angles of the range, both signs.
 //! * `|x| < 2^-27`: `(x, 1)`, the correctly rounded values (`|x|^3/6 < ulp(x)/2`,
 //!   `x^2/2 < 2^-54`); this keeps the sign of `-0.0`.
 //! * Everything else (`|x| > 2^17`, the infinities, NaN) goes to the C library: glibc's `sincos`
@@ -71,12 +81,23 @@ use crate::lanes::{F64x4Avx, F64x8};
 /// `(x, 1.0)` for `|x| < 2^-27`, the C library's values for `|x| > 2^17`, infinities and NaN.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() <= BOUND { kernel(x) } else { libm(x) }
+    let a = x.abs();
+    if (TINY..=SMALL).contains(&a) {
+        short(x)
+    } else if a <= BOUND {
+        kernel(x)
+    } else {
+        libm(x)
+    }
 }
 
 /// [`sin_cos`] of the lanes' angles, lane by lane bit for bit [`sin_cos`].
 #[inline(always)]
 pub(crate) fn sin_cos_lanes<V: Lanes>(x: V) -> (V, V) {
+    let a = x.abs();
+    if (a.ge(V::splat(TINY)) & a.le(V::splat(SMALL))).all() {
+        return short(x);
+    }
     let (s, c) = kernel(x);
     if x.abs().le(V::splat(BOUND)).all() {
         (s, c)
@@ -158,6 +179,8 @@ unsafe fn lanes_avx512(x: [f64; 4]) -> [(f64, f64); 8] {
 
 /// Largest `|x|` of the kernel: `|k| <= 2^17 2/pi + 1 < 2^17` keeps `k P1`, `k P2` exact.
 const BOUND: f64 = 131_072.0;
+/// Largest `|x|` of [`short`]: `|x| 2/pi <= 0.49976 < 1/2`, so `k = 0`.
+const SMALL: f64 = 0.785;
 /// Below this, `(x, 1.0)`.
 const TINY: f64 = 7.450_580_596_923_828e-9; // 2^-27
 /// `1.5 * 2^52`: `(y + SHIFT) - SHIFT` is `y` rounded to the nearest integer for `|y| < 2^51`.
@@ -291,6 +314,23 @@ fn kernel<V: Real>(x: V) -> (V, V) {
     (V::select(tiny, x, sin), V::select(tiny, c(1.0), cos))
 }
 
+/// [`kernel`] for `TINY <= |x| <= SMALL`, bit for bit: there `k = +0`, so the reduction gives
+/// `hi = x` and `lo = +0` exactly and the quadrant is 0; what is left of the kernel's
+/// expressions are the polynomials, without the terms in `lo`, which add a signed zero to a
+/// nonzero value (see the module documentation).
+#[inline(always)]
+fn short<V: Real>(x: V) -> (V, V) {
+    let c = V::splat;
+    let z = x * x;
+    let half_z = c(0.5) * z;
+    let ps = c(S[0]) + z * (c(S[1]) + z * (c(S[2]) + z * (c(S[3]) + z * (c(S[4]) + z * c(S[5])))));
+    let sin = x + z * x * ps;
+    let pc = c(C[0]) + z * (c(C[1]) + z * (c(C[2]) + z * (c(C[3]) + z * (c(C[4]) + z * c(C[5])))));
+    let one_minus = c(1.0) - half_z;
+    let cos = one_minus + (((c(1.0) - one_minus) - half_z) + z * z * pc);
+    (sin, cos)
+}
+
 /// The C library's sine and cosine, for the angles outside the kernel's range.
 #[inline(never)]
 fn libm(x: f64) -> (f64, f64) {
@@ -320,5 +360,49 @@ mod imp {
     #[inline]
     pub fn sin_cos(x: f64) -> (f64, f64) {
         x.sin_cos()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SMALL, TINY, kernel, short};
+
+    /// The angles of the short form's range: its bounds and their neighbours, a dense even
+    /// sweep, and every binade from `TINY` up, each with random significands (both signs).
+    fn short_range() -> Vec<f64> {
+        let mut xs = Vec::new();
+        for bound in [TINY, SMALL] {
+            let b = bound.to_bits();
+            xs.extend((b - 64..=b + 64).map(f64::from_bits));
+        }
+        let n = 2_000_000;
+        xs.extend((0..=n).map(|i| TINY + (SMALL - TINY) * (i as f64 / n as f64)));
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let (lo, hi) = (TINY.to_bits() >> 52, SMALL.to_bits() >> 52);
+        for exponent in lo..=hi {
+            for _ in 0..20_000 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                xs.push(f64::from_bits(exponent << 52 | state >> 12));
+            }
+        }
+        let negatives: Vec<f64> = xs.iter().map(|x| -x).collect();
+        xs.extend(negatives);
+        xs
+    }
+
+    #[test]
+    fn the_short_form_is_the_kernel_bit_for_bit_on_its_range() {
+        let mut checked = 0;
+        for x in short_range() {
+            if !(TINY..=SMALL).contains(&x.abs()) {
+                continue;
+            }
+            let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+            assert_eq!(bits(short(x)), bits(kernel(x)), "x = {x:e}");
+            checked += 1;
+        }
+        assert!(checked > 4_000_000, "{checked} angles");
     }
 }
