@@ -48,9 +48,10 @@
 //! On x86-64 the chunks are of eight lanes in AVX-512 registers when the CPU has AVX-512F
 //! (`F64x8` of `model/src/lanes/eight.rs`, one AVX-512F instruction per operation), else of
 //! four lanes in AVX registers when it has AVX2 (`F64x4Avx` of `model/src/lanes/avx2.rs`),
-//! else of four lanes in SSE2 pairs (checked once per call). All three have the same IEEE 754 operations, only of different widths, and no
-//! fused multiply-add is involved. [`evaluate_fours_with`] hands an eight-lane chunk over as
-//! two fours. Like [`evaluate`], nothing is allocated.
+//! else of four lanes in SSE2 pairs (checked once per call). All three have the same IEEE 754
+//! operations, only of different widths, and no fused multiply-add is involved.
+//! [`evaluate_fours_with`] hands an eight-lane chunk over as two fours. Like [`evaluate`],
+//! nothing is allocated.
 
 use nalgebra::{Matrix5, Vector2, Vector5};
 
@@ -591,7 +592,7 @@ fn scalar(body: &Body, td: &Touchdown) -> Result<ImpactReport, TouchdownError> {
     evaluate(body, td)
 }
 
-/// The reports of four touchdowns, one lane each, and which lanes passed every check.
+/// The reports of a chunk's touchdowns, one lane each, and which lanes passed every check.
 struct Chunk<V: Lanes> {
     qdot_plus: [V; 5],
     kinetic_energy: V,
