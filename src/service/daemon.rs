@@ -210,6 +210,7 @@ impl Daemon {
             round_v1: Vec::with_capacity(capacity),
             round_v2: Vec::with_capacity(capacity),
             v2_first: false,
+            answered_since_control: 0,
         };
         let mut housekeeping = Housekeeping::new(&config, &ports, &node, worker.stats);
         serve_until_stopped(
@@ -476,7 +477,15 @@ struct Worker<'a> {
     round_v2: Vec<Sample<Ipc, TouchdownStateV2, ()>>,
     /// Whether the next round receives from version 2 first.
     v2_first: bool,
+    /// Touchdowns answered since the control requests were last served ([`Worker::drain`]).
+    answered_since_control: usize,
 }
+
+/// While touchdowns keep coming, the control requests are served again after this many
+/// (and at every wake-up): an empty `receive` on the control service is one of the few things
+/// per touchdown that a bare echo does not do, and a handshake or a registration waits for at
+/// most this many touchdowns of others.
+const CONTROL_EVERY: usize = 16;
 
 impl Worker<'_> {
     /// After the loop stopped: consumes the pending events, answers what is already buffered
@@ -484,6 +493,7 @@ impl Worker<'_> {
     /// may keep refilling it; the bound of four buffers keeps the stop finite.
     fn drain_on_stop(&mut self, logged: &Stats, reason: StopReason) {
         self.consume_events(Fired::ALL);
+        self.answered_since_control = CONTROL_EVERY;
         let answered = self.drain(4 * self.config.touchdown_limits.subscriber_buffer);
         self.stats.dropped = self.ports.slow_subscribers.dropped();
         self.clients.cleanup(Duration::MAX);
@@ -502,7 +512,8 @@ impl Worker<'_> {
 
     /// Consumes the pending wake-up events of the listeners that `fired`, then answers
     /// everything available until the buffer is empty, and with `spin` > 0 keeps answering a
-    /// steady stream by busy-polling, or until a stop is requested between batches. Returns how many touchdowns it answered.
+    /// steady stream by busy-polling, or until a stop is requested between batches. Returns
+    /// how many touchdowns it answered.
     ///
     /// Events are consumed once, before the first receive, never inside the spin: a touchdown
     /// that arrives while spinning leaves its event pending, so the WaitSet wakes at once
@@ -512,6 +523,7 @@ impl Worker<'_> {
     fn serve_available(&mut self, shutdown: &mut Shutdown, fired: Fired) -> usize {
         let batch = self.config.touchdown_limits.subscriber_buffer.max(1);
         self.consume_events(fired);
+        self.answered_since_control = CONTROL_EVERY;
         let mut answered = 0;
         loop {
             let n = self.drain(batch);
@@ -526,29 +538,22 @@ impl Worker<'_> {
         if self.config.spin.is_zero() {
             return answered;
         }
-        while self.spin_for_next() {
+        // Busy-poll by draining: an empty drain costs what checking both subscribers for
+        // samples costs, and a drain that finds one has received it already.
+        let mut until = Instant::now() + self.config.spin;
+        loop {
             if shutdown.requested() {
                 return answered;
             }
-            answered += self.drain(batch);
-        }
-        answered
-    }
-
-    /// Busy-polls for a touchdown of either version for at most `spin`; true when one is
-    /// available.
-    fn spin_for_next(&self) -> bool {
-        let until = Instant::now() + self.config.spin;
-        loop {
-            if matches!(self.ports.v1.touchdown_subscriber.has_samples(), Ok(true))
-                || matches!(self.ports.v2.touchdown_subscriber.has_samples(), Ok(true))
-            {
-                return true;
+            let n = self.drain(batch);
+            if n > 0 {
+                answered += n;
+                until = Instant::now() + self.config.spin;
+            } else if Instant::now() >= until {
+                return answered;
+            } else {
+                std::hint::spin_loop();
             }
-            if Instant::now() >= until {
-                return false;
-            }
-            std::hint::spin_loop();
         }
     }
 
@@ -575,15 +580,22 @@ impl Worker<'_> {
     /// publisher connection that has data, so a publisher that keeps its queue full would be
     /// served alone while a paced pipeline behind it waits (`tests/daemon/reliability_flood.rs`
     /// measured p99 0.3 s). A connection from which the subscriber holds
-    /// `subscriber_max_borrowed_samples` samples is skipped, though: a round receives and
-    /// holds samples until every connection with data is at that limit (`ExceedsMaxBorrows`)
-    /// or none has data, then answers them in the order received and releases them. Each
-    /// publisher thus gets at most that many touchdowns (2) answered per round. A round does so
+    /// `subscriber_max_borrowed_samples` samples is skipped, though: a round receives, answers
+    /// and holds samples until every connection with data is at that limit
+    /// (`ExceedsMaxBorrows`) or none has data, then releases them all. Each publisher thus
+    /// gets at most that many touchdowns (2) answered per round. A touchdown is answered as
+    /// soon as it is received, so that its answer does not wait for the round's last receive. A round does so
     /// on the version-1 subscriber and on the version-2 subscriber, the two in turn first, so
     /// that a flood on one version cannot starve the other.
+    ///
+    /// The control requests come first when due: at the first drain of every wake-up, and
+    /// then after every [`CONTROL_EVERY`] touchdowns answered.
     fn drain(&mut self, limit: usize) -> usize {
         let ports = self.ports;
-        self.serve_control();
+        if self.answered_since_control >= CONTROL_EVERY {
+            self.serve_control();
+            self.answered_since_control = 0;
+        }
         let mut n = 0;
         while n < limit {
             let mut round_v1 = std::mem::take(&mut self.round_v1);
@@ -591,42 +603,43 @@ impl Worker<'_> {
             let v2_first = self.v2_first;
             self.v2_first = !v2_first;
             if v2_first {
-                receive_round(&ports.v2, &mut round_v2, limit - n);
-                receive_round(&ports.v1, &mut round_v1, limit - n - round_v2.len());
+                self.answer_round_v2(&mut round_v2, limit - n);
+                self.answer_round(&ports.v1, &mut round_v1, limit - n - round_v2.len());
             } else {
-                receive_round(&ports.v1, &mut round_v1, limit - n);
-                receive_round(&ports.v2, &mut round_v2, limit - n - round_v1.len());
+                self.answer_round(&ports.v1, &mut round_v1, limit - n);
+                self.answer_round_v2(&mut round_v2, limit - n - round_v1.len());
             }
             let received = round_v1.len() + round_v2.len();
-            if v2_first {
-                self.answer_round_v2(&mut round_v2);
-                self.answer_round(&ports.v1, &mut round_v1);
-            } else {
-                self.answer_round(&ports.v1, &mut round_v1);
-                self.answer_round_v2(&mut round_v2);
-            }
+            // The end of the round: its samples are released together.
+            round_v1.clear();
+            round_v2.clear();
             self.round_v1 = round_v1;
             self.round_v2 = round_v2;
             if received == 0 {
                 break;
             }
             n += received;
+            self.answered_since_control += received;
         }
         n
     }
 
-    /// Answers the samples of `round` in the order received, releasing each before its
-    /// answer is published.
+    /// The round's receives on `lane` ([`receive_round`]), each touchdown answered as it is
+    /// received; its sample is held in `round`.
     fn answer_round<W: Wire>(
         &mut self,
         lane: &Lane<W>,
         round: &mut Vec<Sample<Ipc, W::Touchdown, ()>>,
+        room: usize,
     ) where
         W::Touchdown: Answer,
     {
-        for sample in round.drain(..) {
+        while round.len() < room {
+            let Some(sample) = receive_round(lane) else {
+                break;
+            };
             let state: W::Touchdown = *sample.payload();
-            drop(sample);
+            round.push(sample);
             self.answer(lane, &state);
         }
     }
@@ -646,13 +659,17 @@ impl Worker<'_> {
         }
     }
 
-    /// Answers the version-2 samples of `round` in the order received, each on the result
-    /// service its client id names ([`Worker::answer_v2`]).
-    fn answer_round_v2(&mut self, round: &mut Vec<Sample<Ipc, TouchdownStateV2, ()>>) {
-        for sample in round.drain(..) {
+    /// [`Worker::answer_round`] on the version-2 subscriber: each touchdown with a client id
+    /// answered on the result service its client id names ([`Worker::answer_v2`]).
+    fn answer_round_v2(&mut self, round: &mut Vec<Sample<Ipc, TouchdownStateV2, ()>>, room: usize) {
+        let ports = self.ports;
+        while round.len() < room {
+            let Some(sample) = receive_round(&ports.v2) else {
+                break;
+            };
             let state = *sample.payload();
             let sender = sample.header().node_id().value();
-            drop(sample);
+            round.push(sample);
             if state.client() == 0 {
                 self.answer(&self.ports.v2, &state);
             } else {
@@ -767,21 +784,15 @@ impl Worker<'_> {
     }
 }
 
-/// Receives and holds samples of `lane` into `round` until it holds `room` samples, or every
-/// publisher connection with data is at the borrow limit, or none has data.
-fn receive_round<W: Wire>(
-    lane: &Lane<W>,
-    round: &mut Vec<Sample<Ipc, W::Touchdown, ()>>,
-    room: usize,
-) {
-    while round.len() < room {
-        match lane.touchdown_subscriber.receive() {
-            Ok(Some(sample)) => round.push(sample),
-            Ok(None) | Err(ReceiveError::ExceedsMaxBorrows) => break,
-            Err(e) => {
-                tracing::warn!(version = W::VERSION, error = ?e, "receiving a touchdown failed");
-                break;
-            }
+/// The next sample of a round on `lane`: `None` when no publisher connection has data or
+/// every one with data is at the borrow limit, or on an error (logged).
+fn receive_round<W: Wire>(lane: &Lane<W>) -> Option<Sample<Ipc, W::Touchdown, ()>> {
+    match lane.touchdown_subscriber.receive() {
+        Ok(sample) => sample,
+        Err(ReceiveError::ExceedsMaxBorrows) => None,
+        Err(e) => {
+            tracing::warn!(version = W::VERSION, error = ?e, "receiving a touchdown failed");
+            None
         }
     }
 }

@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread;
 use std::time::{Duration, Instant};
 
+use footstrike::model::BodyParameters;
 use footstrike::service::{Daemon, DaemonConfig};
 use footstrike_client::Client;
 use footstrike_msgs::StatusCode;
@@ -180,4 +181,47 @@ fn a_client_that_sleeps_between_results_is_served_beside_a_flood() {
         flood_count >= FLOOD_FACTOR * PACED,
         "the flooder did not flood ({flood_count} touchdowns beside {PACED})"
     );
+}
+
+/// A spinning daemon under a flood does not go back to its WaitSet between touchdowns, so it
+/// serves control requests while it answers them: a client that connects beside the flood
+/// registers a body and gets a result computed with it.
+#[test]
+fn a_spinning_daemon_serves_a_body_registration_beside_a_flood() {
+    let prefix = unique_prefix("flood-spin-control");
+    let mut config = DaemonConfig::with_prefix(&prefix);
+    // Longer than any pause of the flood, so that the daemon stays in its spin throughout.
+    config.spin = Duration::from_secs(2);
+    config.slow_subscriber_timeout = Duration::from_secs(10);
+    let daemon = Daemon::spawn(config).expect("daemon starts");
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let (flooder, flooded) = start_flooder(&prefix, stop.clone());
+    let flood_start = flooded.load(Ordering::Relaxed);
+
+    let src = source(902);
+    let mut client = Client::builder(&prefix)
+        .source(src)
+        .ready_timeout(Duration::from_secs(60))
+        .connect()
+        .expect("the client connects beside the flood");
+    let subject = BodyParameters::scaled_to(58.0, 1.66).expect("a physical subject");
+    let registered = client.register_parameters(&subject);
+    let result = registered.as_ref().ok().map(|&id| {
+        let mut state = touchdown(src, 0);
+        state.body_id = id;
+        client
+            .evaluate(state, Duration::from_secs(60))
+            .expect("an answer beside the flood")
+    });
+    let flood_count = flooded.load(Ordering::Relaxed) - flood_start;
+    stop.store(true, Ordering::SeqCst);
+    flooder.join().expect("flooder ran");
+    daemon.stop().expect("daemon stops");
+
+    let id = registered.expect("the body is registered beside the flood");
+    let result = result.expect("a result");
+    assert_eq!(result.status_code(), Some(StatusCode::Ok), "{result:?}");
+    assert_eq!(result.body_id, id);
+    assert!(flood_count > 0, "the flooder did not flood");
 }
