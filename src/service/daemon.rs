@@ -584,9 +584,9 @@ impl Worker<'_> {
     /// and holds samples until every connection with data is at that limit
     /// (`ExceedsMaxBorrows`) or none has data, then releases them all. Each publisher thus
     /// gets at most that many touchdowns (2) answered per round. A touchdown is answered as
-    /// soon as it is received, so that its answer does not wait for the round's last receive. A round does so
-    /// on the version-1 subscriber and on the version-2 subscriber, the two in turn first, so
-    /// that a flood on one version cannot starve the other.
+    /// soon as it is received, so that its answer does not wait for the round's last receive.
+    /// A round does so on the version-1 subscriber and on the version-2 subscriber, the two in
+    /// turn first, so that a flood on one version cannot starve the other.
     ///
     /// The control requests come first when due: at the first drain of every wake-up, and
     /// then after every [`CONTROL_EVERY`] touchdowns answered.
@@ -624,7 +624,7 @@ impl Worker<'_> {
         n
     }
 
-    /// The round's receives on `lane` ([`receive_round`]), each touchdown answered as it is
+    /// The round's receives on `lane` ([`receive_for_round`]), each touchdown answered as it is
     /// received; its sample is held in `round`.
     fn answer_round<W: Wire>(
         &mut self,
@@ -635,7 +635,7 @@ impl Worker<'_> {
         W::Touchdown: Answer,
     {
         while round.len() < room {
-            let Some(sample) = receive_round(lane) else {
+            let Some(sample) = receive_for_round(lane) else {
                 break;
             };
             let state: W::Touchdown = *sample.payload();
@@ -664,7 +664,7 @@ impl Worker<'_> {
     fn answer_round_v2(&mut self, round: &mut Vec<Sample<Ipc, TouchdownStateV2, ()>>, room: usize) {
         let ports = self.ports;
         while round.len() < room {
-            let Some(sample) = receive_round(&ports.v2) else {
+            let Some(sample) = receive_for_round(&ports.v2) else {
                 break;
             };
             let state = *sample.payload();
@@ -786,7 +786,7 @@ impl Worker<'_> {
 
 /// The next sample of a round on `lane`: `None` when no publisher connection has data or
 /// every one with data is at the borrow limit, or on an error (logged).
-fn receive_round<W: Wire>(lane: &Lane<W>) -> Option<Sample<Ipc, W::Touchdown, ()>> {
+fn receive_for_round<W: Wire>(lane: &Lane<W>) -> Option<Sample<Ipc, W::Touchdown, ()>> {
     match lane.touchdown_subscriber.receive() {
         Ok(sample) => sample,
         Err(ReceiveError::ExceedsMaxBorrows) => None,

@@ -1,5 +1,5 @@
-//! A publisher that floods the daemon must not starve a paced one: what the daemon does to
-//! contain a misbehaving publisher.
+//! A publisher that floods the daemon must not starve a paced one, nor a client's control
+//! requests: what the daemon does to contain a misbehaving publisher.
 //!
 //! The flooder publishes as fast as it can (blocking on the daemon's full buffer, as every
 //! footstrike publisher does) and reads its results; the paced pipeline sends one touchdown
