@@ -99,7 +99,7 @@ pub(crate) fn sin_cos_lanes<V: Lanes>(x: V) -> (V, V) {
         return short(x);
     }
     let (s, c) = kernel(x);
-    if x.abs().le(V::splat(BOUND)).all() {
+    if a.le(V::splat(BOUND)).all() {
         (s, c)
     } else {
         out_of_range(x, s, c)

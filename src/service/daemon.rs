@@ -671,7 +671,7 @@ impl Worker<'_> {
             let sender = sample.header().node_id().value();
             round.push(sample);
             if state.client() == 0 {
-                self.answer(&self.ports.v2, &state);
+                self.answer(&ports.v2, &state);
             } else {
                 self.answer_v2(&state, sender);
             }
