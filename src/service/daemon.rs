@@ -2,7 +2,9 @@
 //!
 //! One thread, one iceoryx2 node. Each wake-up (a touchdown event, the housekeeping tick, or a
 //! stop request) first consumes the pending events and then drains **all** available
-//! touchdowns, answering each with exactly one result followed by a notification. Events are
+//! touchdowns, answering each with exactly one result followed by a notification; before it
+//! sleeps again it consumes the same listeners' events until a consume finds none (which keeps
+//! an iceoryx2 listener from being left unable to wake the WaitSet). Events are
 //! consumed before samples so that an event whose sample is still on its way is never
 //! swallowed: that sample's own event (sent after it) wakes the loop again, and the tick
 //! drains anything left in any case. Across the zenoh tunnel an event can arrive just before
@@ -211,6 +213,7 @@ impl Daemon {
             round_v2: Vec::with_capacity(capacity),
             v2_first: false,
             answered_since_control: 0,
+            unsettled: Fired::default(),
         };
         let mut housekeeping = Housekeeping::new(&config, &ports, &node, worker.stats);
         serve_until_stopped(
@@ -348,7 +351,11 @@ fn serve_until_stopped(
                 fired.control |= id.has_event_from(&wakeups.control);
                 CallbackProgression::Continue
             },
-            recheck.cap(Duration::MAX),
+            if worker.unsettled.any() {
+                Recheck::FIRST
+            } else {
+                recheck.cap(Duration::MAX)
+            },
         );
         match outcome {
             Ok(WaitSetRunResult::TerminationRequest) => {
@@ -394,6 +401,15 @@ impl Fired {
         v2: true,
         control: true,
     };
+
+    /// The listeners of `self` and of `other`.
+    fn or(self, other: Fired) -> Fired {
+        Fired {
+            v1: self.v1 || other.v1,
+            v2: self.v2 || other.v2,
+            control: self.control || other.control,
+        }
+    }
 
     /// Whether any listener fired.
     fn any(self) -> bool {
@@ -479,7 +495,15 @@ struct Worker<'a> {
     v2_first: bool,
     /// Touchdowns answered since the control requests were last served ([`Worker::drain`]).
     answered_since_control: usize,
+    /// Listeners whose last consume still found events ([`Worker::serve_available`] stopped
+    /// after [`SETTLE_ROUNDS`]): consumed at the next wake-up too, which comes after at most
+    /// [`Recheck::FIRST`].
+    unsettled: Fired,
 }
+
+/// Consumes after a wake-up's drain, each followed by another drain while it found events,
+/// before the loop returns to the WaitSet ([`Worker::serve_available`]).
+const SETTLE_ROUNDS: usize = 64;
 
 /// While touchdowns keep coming, the control requests are served again after this many
 /// (and at every wake-up): an empty `receive` on the control service is one of the few things
@@ -512,17 +536,53 @@ impl Worker<'_> {
 
     /// Consumes the pending wake-up events of the listeners that `fired`, then answers
     /// everything available until the buffer is empty, and with `spin` > 0 keeps answering a
-    /// steady stream by busy-polling, or until a stop is requested between batches. Returns
-    /// how many touchdowns it answered.
+    /// steady stream by busy-polling, or until a stop is requested between batches; then
+    /// consumes those listeners' events once more, and drains again, until a consume finds
+    /// none. Returns how many touchdowns it answered.
     ///
-    /// Events are consumed once, before the first receive, never inside the spin: a touchdown
-    /// that arrives while spinning leaves its event pending, so the WaitSet wakes at once
-    /// and the next pass picks up anything left. Consuming events per touchdown costs two
-    /// syscalls on the critical path and makes every client notification a real `sendto`
-    /// (docs/performance.md measured 2.9x the bare echo's busy-poll round trip with it).
+    /// Events are not consumed inside the spin: a touchdown that arrives while spinning
+    /// leaves its event pending, for the consume after the spin. Consuming events per
+    /// touchdown costs two syscalls on the critical path and makes every client notification a
+    /// real `sendto` (docs/performance.md measured 2.9x the bare echo's busy-poll round trip
+    /// with it).
+    ///
+    /// The last consume is what keeps the WaitSet waking. iceoryx2's listener (0.10) keeps a
+    /// notification state beside its socket, and by our reading of its code a notifier whose
+    /// event comes while the listener is consumed can leave that state "notified" with the
+    /// socket empty (it sends, the consume empties the socket, then it marks the state). Every
+    /// later notifier then skips its send, and a WaitSet, which watches the socket, would
+    /// sleep through all their events. A daemon that consumed only the listeners that fired
+    /// did get stuck so with eight event-woken clients, answering one touchdown per
+    /// housekeeping tick from then on (`tests/daemon/reliability_wakeups.rs`). A consume resets the state, and a consume that
+    /// races a notifier that way sees that notifier's event, so the loop goes round once more;
+    /// the daemon sleeps only after a consume that saw no event, which left no such state.
+    /// While events keep coming it returns to the WaitSet after [`SETTLE_ROUNDS`] such rounds
+    /// anyway (for the housekeeping tick and stop requests), waits at most
+    /// [`Recheck::FIRST`], and consumes the same listeners at that next wake-up.
     fn serve_available(&mut self, shutdown: &mut Shutdown, fired: Fired) -> usize {
-        let batch = self.config.touchdown_limits.subscriber_buffer.max(1);
+        let fired = fired.or(std::mem::take(&mut self.unsettled));
         self.consume_events(fired);
+        let mut answered = self.drain_and_spin(shutdown);
+        // Before sleeping, until a consume finds no event (see above); while events keep
+        // coming, back to the WaitSet (housekeeping, stop requests) after SETTLE_ROUNDS, with
+        // a short wait and these listeners consumed at the next wake-up.
+        for _ in 0..SETTLE_ROUNDS {
+            if !self.consume_events(fired) {
+                return answered;
+            }
+            if shutdown.requested() {
+                break;
+            }
+            answered += self.drain(self.batch());
+        }
+        self.unsettled = fired;
+        answered
+    }
+
+    /// Touchdowns drained in batches while they fill one, then, with `spin`, busy-polled
+    /// until none came for that long or a stop is requested; returns how many were answered.
+    fn drain_and_spin(&mut self, shutdown: &mut Shutdown) -> usize {
+        let batch = self.batch();
         self.answered_since_control = CONTROL_EVERY;
         let mut answered = 0;
         loop {
@@ -557,8 +617,15 @@ impl Worker<'_> {
         }
     }
 
-    /// Consumes, without blocking, the pending wake-up events of the listeners that `fired`.
-    fn consume_events(&self, fired: Fired) {
+    /// Touchdowns a drain takes at most: one subscriber buffer's worth.
+    fn batch(&self) -> usize {
+        self.config.touchdown_limits.subscriber_buffer.max(1)
+    }
+
+    /// Consumes, without blocking, the pending wake-up events of the listeners that `fired`;
+    /// returns whether there were any.
+    fn consume_events(&self, fired: Fired) -> bool {
+        let mut any = false;
         for (version, listener, _) in [
             (1, &self.ports.v1.touchdown_listener, fired.v1),
             (2, &self.ports.v2.touchdown_listener, fired.v2),
@@ -567,10 +634,11 @@ impl Worker<'_> {
         .into_iter()
         .filter(|l| l.2)
         {
-            if let Err(e) = listener.try_wait(|_| {}) {
+            if let Err(e) = listener.try_wait(|_| any = true) {
                 tracing::warn!(version, error = ?e, "reading touchdown events failed");
             }
         }
+        any
     }
 
     /// Answers up to `limit` available touchdowns of both versions; returns how many it

@@ -20,6 +20,7 @@ mod reliability_faults;
 mod reliability_flood;
 mod reliability_restart;
 mod reliability_restart_bodies;
+mod reliability_wakeups;
 mod send_client;
 mod send_faults;
 mod wire_v2;
