@@ -553,9 +553,10 @@ impl Worker<'_> {
     /// later notifier then skips its send, and a WaitSet, which watches the socket, would
     /// sleep through all their events. A daemon that consumed only the listeners that fired
     /// did get stuck so with eight event-woken clients, answering one touchdown per
-    /// housekeeping tick from then on (`tests/daemon/reliability_wakeups.rs`). A consume resets the state, and a consume that
-    /// races a notifier that way sees that notifier's event, so the loop goes round once more;
-    /// the daemon sleeps only after a consume that saw no event, which left no such state.
+    /// housekeeping tick from then on (`tests/daemon/reliability_wakeups.rs`). A consume
+    /// resets the state, and a consume that races a notifier that way sees that notifier's
+    /// event, so the loop goes round once more; the daemon sleeps only after a consume that
+    /// saw no event, which left no such state.
     /// While events keep coming it returns to the WaitSet after [`SETTLE_ROUNDS`] such rounds
     /// anyway (for the housekeeping tick and stop requests), waits at most
     /// [`Recheck::FIRST`], and consumes the same listeners at that next wake-up.

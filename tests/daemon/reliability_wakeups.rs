@@ -13,9 +13,10 @@
 //!
 //! The daemon runs as the `footstrike serve` child process, and the clients connect while it
 //! starts. Each trial is eight clients of the client library, on threads of their own, sending
-//! 50 000 round trips each back to back. The old handling got stuck in 3 of 18 such trials
-//! (the stuck trial did not finish within its watchdog); the test can therefore miss the
-//! regression in a given run. Only the watchdog is timed.
+//! 50 000 round trips each back to back. The old handling got stuck in 3 of 12 such trials
+//! (and in none of 6 in which the clients connected after the daemon was ready); a stuck trial
+//! does not finish within its watchdog. The test can therefore miss the regression in a given
+//! run. Only the watchdog is timed.
 
 use std::sync::mpsc;
 use std::sync::{Arc, Barrier};
@@ -62,29 +63,31 @@ fn clients_at_once(trial: usize) {
         let (prefix, barrier, done) = (prefix.clone(), barrier.clone(), done.clone());
         thread::spawn(move || {
             let src = source(100 + c);
-            let mut client = Client::builder(&prefix)
-                .source(src)
-                .ready_timeout(ANSWER)
-                .connect()
-                .expect("the client connects");
-            barrier.wait();
-            let mut ok = 0u64;
-            for sequence in 0..ROUND_TRIPS {
-                let r = client
-                    .evaluate(touchdown(src, sequence), ANSWER)
-                    .expect("an answer");
-                assert_eq!(
-                    r.sequence, sequence,
-                    "client {c}: the answer to its touchdown"
-                );
-                ok += u64::from(r.is_ok());
-            }
-            let _ = done.send((c, ok));
+            let outcome = (|| -> Result<u64, String> {
+                let mut client = Client::builder(&prefix)
+                    .source(src)
+                    .ready_timeout(ANSWER)
+                    .connect()
+                    .map_err(|e| format!("connect: {e}"))?;
+                barrier.wait();
+                let mut ok = 0u64;
+                for sequence in 0..ROUND_TRIPS {
+                    let r = client
+                        .evaluate(touchdown(src, sequence), ANSWER)
+                        .map_err(|e| format!("touchdown {sequence}: {e}"))?;
+                    if r.sequence != sequence {
+                        return Err(format!("touchdown {sequence} answered as {}", r.sequence));
+                    }
+                    ok += u64::from(r.is_ok());
+                }
+                Ok(ok)
+            })();
+            let _ = done.send((c, outcome));
         });
     }
     for _ in 0..CLIENTS {
         let left = WATCHDOG.saturating_sub(start.elapsed());
-        let (c, ok) = finished.recv_timeout(left).unwrap_or_else(|_| {
+        let (c, outcome) = finished.recv_timeout(left).unwrap_or_else(|_| {
             panic!(
                 "trial {trial}: the clients' {ROUND_TRIPS} round trips each did not finish \
                  within {WATCHDOG:?}: the daemon no longer wakes for their events (daemon log: \
@@ -92,6 +95,7 @@ fn clients_at_once(trial: usize) {
                 daemon.log_file()
             )
         });
+        let ok = outcome.unwrap_or_else(|e| panic!("trial {trial}, client {c}: {e}"));
         assert_eq!(ok, ROUND_TRIPS, "client {c}: every touchdown answered ok");
     }
     eprintln!(
