@@ -10,7 +10,7 @@
 //! | `cleanup_interval_s` | seconds | 5 | period of the dead-node cleanup |
 //! | `spin_us` | microseconds | 0 | busy-poll this long for the next touchdown before sleeping |
 //! | `slow_subscriber_timeout_ms` | milliseconds | 100 | how long a result waits for a full subscriber before it is dropped for that subscriber |
-//! | `[touchdown]`, `[impact]` | tables | [`ServiceLimits::TOUCHDOWN`], [`ServiceLimits::IMPACT`] | `max_publishers`, `max_subscribers`, `subscriber_buffer`, `max_nodes` |
+//! | `[touchdown]`, `[impact]` | tables | [`ServiceLimits::TOUCHDOWN`], [`ServiceLimits::IMPACT`] | `max_publishers`, `max_subscribers`, `subscriber_buffer`, `max_nodes`, `subscriber_max_borrowed` |
 //! | `[body.<id>]` | tables | `[body.0]` = Table 1 | body-parameter set `<id>` (below `2^31`: the ids from there on are clients' registered sets): any of the 13 parameters of Table 1 (missing ones keep Table 1), plus an optional `name` |
 //! | `[clients]` | table | [`ClientLimits::DEFAULT`] | `max_clients` (version-2 clients with a result service of their own), `max_bodies` (registered body sets per client) |
 //!
@@ -348,6 +348,7 @@ struct RawLimits {
     max_subscribers: Option<usize>,
     subscriber_buffer: Option<usize>,
     max_nodes: Option<usize>,
+    subscriber_max_borrowed: Option<usize>,
 }
 
 impl RawLimits {
@@ -369,6 +370,11 @@ impl RawLimits {
                 &mut limits.subscriber_buffer,
             ),
             ("max_nodes", self.max_nodes, &mut limits.max_nodes),
+            (
+                "subscriber_max_borrowed",
+                self.subscriber_max_borrowed,
+                &mut limits.subscriber_max_borrowed,
+            ),
         ] {
             if let Some(v) = value {
                 if v == 0 || v > 1 << 20 {
@@ -402,6 +408,7 @@ mod tests {
     fn keys_override_defaults() {
         let c = DaemonConfig::from_toml_str(
             "prefix = \"lab/\"\nspin_us = 20\nstats_interval_s = 0.5\n\
+             [touchdown]\nsubscriber_max_borrowed = 4\n\
              [impact]\nsubscriber_buffer = 64\n\
              [body.0]\nm_b = 60.0\n[body.7]\nname = \"subject 7\"\nl_t = 0.45\n",
         )
@@ -410,6 +417,11 @@ mod tests {
         assert_eq!(c.spin, Duration::from_micros(20));
         assert_eq!(c.stats_interval, Duration::from_millis(500));
         assert_eq!(c.impact_limits.subscriber_buffer, 64);
+        assert_eq!(c.touchdown_limits.subscriber_max_borrowed, 4);
+        assert_eq!(
+            c.touchdown_limits.max_publishers,
+            ServiceLimits::TOUCHDOWN.max_publishers
+        );
         assert_eq!(
             c.impact_limits.max_subscribers,
             ServiceLimits::IMPACT.max_subscribers

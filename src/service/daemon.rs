@@ -652,8 +652,9 @@ impl Worker<'_> {
     /// `subscriber_max_borrowed_samples` samples is skipped, though: a round receives, answers
     /// and holds samples until every connection with data is at that limit
     /// (`ExceedsMaxBorrows`) or none has data, then releases them all. Each publisher thus
-    /// gets at most that many touchdowns (2) answered per round. A touchdown is answered as
-    /// soon as it is received, so that its answer does not wait for the round's last receive.
+    /// gets at most that many touchdowns (8, `ServiceLimits::TOUCHDOWN`) answered per round.
+    /// A touchdown is answered as soon as it is received, so that its answer does not wait
+    /// for the round's last receive.
     /// A round does so on the version-1 subscriber and on the version-2 subscriber, the two in
     /// turn first, so that a flood on one version cannot starve the other.
     ///

@@ -66,6 +66,54 @@ fn results_equal_the_model() {
     assert!(stats.probes >= 1);
 }
 
+/// A client of an earlier release, which did not set the subscribers' borrowed samples,
+/// created the touchdown service before the daemon started: the daemon opens it with the
+/// iceoryx2 default it has (2) and serves every touchdown, in rounds of two per publisher.
+#[test]
+fn a_touchdown_service_created_without_borrowed_samples_is_served() {
+    use footstrike_msgs::ServiceNames;
+    use footstrike_msgs::service::ServiceLimits;
+    use iceoryx2::prelude::*;
+    use iceoryx2::service::port_factory::PortFactory;
+
+    let prefix = unique_prefix("borrow-earlier");
+    let node = footstrike_testkit::ports::node();
+    let limits = ServiceLimits::TOUCHDOWN;
+    let earlier = node
+        .service_builder(&ServiceName::new(&ServiceNames::new(&prefix).touchdown).unwrap())
+        .publish_subscribe::<TouchdownState>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
+        .max_nodes(limits.max_nodes)
+        .history_size(0)
+        .enable_safe_overflow(false)
+        .create()
+        .expect("the service as an earlier client creates it");
+    assert_eq!(earlier.static_config().subscriber_max_borrowed_samples(), 2);
+
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let src = source(8);
+    let client = connect(&prefix, src);
+    let body = Body::table_1();
+    let n = 300;
+    let mut seen = 0;
+    let answered = client.stream(
+        src,
+        n,
+        64,
+        LONG,
+        |i| touchdown(src, i),
+        |r| {
+            assert_is_model_result(r, &touchdown(src, r.sequence), &body);
+            seen += 1;
+        },
+    );
+    assert_eq!((answered, seen), (n, n));
+    let stats = daemon.stop().unwrap();
+    assert_eq!((stats.received, stats.evaluated, stats.rejected), (n, n, 0));
+}
+
 #[test]
 fn hundred_thousand_touchdowns_from_one_publisher_none_lost() {
     let prefix = unique_prefix("100k");

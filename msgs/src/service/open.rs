@@ -4,7 +4,11 @@
 //! creates it, so client and daemon both `open_or_create` with exactly the settings of
 //! [`ServiceLimits`]: the pub/sub limits as given, safe overflow off (a publisher waits for
 //! room in a full buffer instead of overwriting the oldest sample) and no history; the paired
-//! event service with one notifier per publisher and one listener per subscriber.
+//! event service with one notifier per publisher and one listener per subscriber. The one
+//! exception is the subscribers' borrowed samples: a service is created with
+//! `subscriber_max_borrowed`, and one that exists with fewer is opened with what it has
+//! ([`open_publish_subscribe`]), so that clients of earlier releases, which did not set it,
+//! can still create the services before the daemon starts.
 //!
 //! This is the one place that turns [`ServiceLimits`] into iceoryx2 settings. A failure is an
 //! [`OpenError`] whose [`kind`](OpenError::kind) a caller can match on, with iceoryx2's own
@@ -225,6 +229,20 @@ fn publish_subscribe_builder<T>(
 where
     T: std::fmt::Debug + ZeroCopySend + 'static,
 {
+    Ok(builder_without_borrows::<T>(node, name, limits)?
+        .subscriber_max_borrowed_samples(limits.subscriber_max_borrowed))
+}
+
+/// [`publish_subscribe_builder`] without `subscriber_max_borrowed_samples`, which iceoryx2
+/// then does not check on open (and sets to its default of 2 on create).
+fn builder_without_borrows<T>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: ServiceLimits,
+) -> Result<PublishSubscribeBuilder<T, (), ipc::Service>, OpenError>
+where
+    T: std::fmt::Debug + ZeroCopySend + 'static,
+{
     Ok(node
         .service_builder(&service_name(name)?)
         .publish_subscribe::<T>()
@@ -234,6 +252,17 @@ where
         .max_nodes(limits.max_nodes)
         .history_size(0)
         .enable_safe_overflow(false))
+}
+
+/// Whether `e` is iceoryx2's refusal of a service created with fewer borrowed samples than
+/// asked for.
+fn offers_fewer_borrows(e: &PublishSubscribeOpenOrCreateError) -> bool {
+    matches!(
+        e,
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+            PublishSubscribeOpenError::DoesNotSupportRequestedMinSubscriberBorrowedSamples
+        )
+    )
 }
 
 /// The event builder of `name`, paired with the pub/sub service of `limits`: one notifier per
@@ -270,7 +299,10 @@ fn event_error(name: &str, e: EventOpenOrCreateError) -> OpenError {
 }
 
 /// Opens (or creates) the publish-subscribe service `name` with `limits`: safe overflow off,
-/// history 0.
+/// history 0. A service that exists with fewer borrowed samples than
+/// `limits.subscriber_max_borrowed` (created by an earlier footstrike, whose clients did not
+/// set them, or by iceoryx2's Python package) is opened as it is, with its own number; every
+/// other setting must match.
 pub fn open_publish_subscribe<T>(
     node: &Node<ipc::Service>,
     name: &str,
@@ -279,9 +311,15 @@ pub fn open_publish_subscribe<T>(
 where
     T: std::fmt::Debug + ZeroCopySend + 'static,
 {
-    publish_subscribe_builder::<T>(node, name, limits)?
-        .open_or_create()
-        .map_err(|e| publish_subscribe_error(name, e))
+    match publish_subscribe_builder::<T>(node, name, limits)?.open_or_create() {
+        Err(e) if offers_fewer_borrows(&e) => builder_without_borrows::<T>(node, name, limits)?
+            .open()
+            .map_err(|e| {
+                let e = PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e);
+                publish_subscribe_error(name, e)
+            }),
+        other => other.map_err(|e| publish_subscribe_error(name, e)),
+    }
 }
 
 /// Opens (or creates) the event service `name` paired with the pub/sub service of `limits`:
@@ -393,6 +431,70 @@ mod tests {
             "{text}"
         );
         assert!(std::error::Error::source(&e).is_some());
+    }
+
+    fn test_node() -> Node<ipc::Service> {
+        NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .expect("a node")
+    }
+
+    /// A service name no other test or run uses.
+    fn unique(what: &str) -> String {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        format!("footstrike-msgs-test/{}/{nanos}/{what}", std::process::id())
+    }
+
+    fn borrowed(s: &publish_subscribe::PortFactory<ipc::Service, u64, ()>) -> usize {
+        use iceoryx2::service::port_factory::PortFactory;
+        s.static_config().subscriber_max_borrowed_samples()
+    }
+
+    #[test]
+    fn a_service_is_created_with_its_borrowed_samples() {
+        let (a, b) = (test_node(), test_node());
+        let name = unique("borrow-created");
+        let created = open_publish_subscribe::<u64>(&a, &name, ServiceLimits::TOUCHDOWN).unwrap();
+        assert_eq!(
+            borrowed(&created),
+            ServiceLimits::TOUCHDOWN.subscriber_max_borrowed
+        );
+        assert_eq!(ServiceLimits::TOUCHDOWN.subscriber_max_borrowed, 8);
+        let opened = open_publish_subscribe::<u64>(&b, &name, ServiceLimits::TOUCHDOWN).unwrap();
+        assert_eq!(borrowed(&opened), 8);
+    }
+
+    #[test]
+    fn a_service_created_with_fewer_borrowed_samples_is_opened_with_what_it_has() {
+        let (a, b) = (test_node(), test_node());
+        let name = unique("borrow-fewer");
+        // As a client of an earlier release creates it: the same limits, the borrowed samples
+        // not set (iceoryx2's default).
+        let earlier = builder_without_borrows::<u64>(&a, &name, ServiceLimits::TOUCHDOWN)
+            .unwrap()
+            .create()
+            .unwrap();
+        assert_eq!(borrowed(&earlier), 2);
+        // Asked for directly, iceoryx2 refuses it...
+        let refused = publish_subscribe_builder::<u64>(&b, &name, ServiceLimits::TOUCHDOWN)
+            .unwrap()
+            .open_or_create()
+            .unwrap_err();
+        assert!(offers_fewer_borrows(&refused), "{refused:?}");
+        // ...and open_publish_subscribe takes it as it is.
+        let opened = open_publish_subscribe::<u64>(&b, &name, ServiceLimits::TOUCHDOWN)
+            .expect("opened with the borrowed samples it has");
+        assert_eq!(borrowed(&opened), 2);
+        // Every other setting still has to match.
+        let other = ServiceLimits {
+            subscriber_buffer: 2 * ServiceLimits::TOUCHDOWN.subscriber_buffer,
+            ..ServiceLimits::TOUCHDOWN
+        };
+        let e = open_publish_subscribe::<u64>(&b, &name, other).unwrap_err();
+        assert_eq!(e.kind(), OpenErrorKind::Incompatible);
     }
 
     #[test]
