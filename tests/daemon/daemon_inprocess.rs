@@ -40,12 +40,15 @@ fn assert_is_model_result(r: &ImpactResult, t: &TouchdownState, body: &Body) {
     );
 }
 
-#[test]
-fn results_equal_the_model() {
-    let prefix = unique_prefix("model");
-    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
-    let src = source(7);
-    let client = connect(&prefix, src);
+/// Streams 300 touchdowns of `src` (64 in flight) to the daemon serving `prefix` and asserts
+/// that each answer is the model's result for Table 1, that all arrived, and that the daemon
+/// evaluated them all when stopped; returns its counters.
+fn streams_model_results(
+    daemon: RunningDaemon,
+    prefix: &str,
+    src: SourceId,
+) -> footstrike::service::Stats {
+    let client = connect(prefix, src);
     let body = Body::table_1();
     let n = 300;
     let mut seen = 0;
@@ -63,6 +66,14 @@ fn results_equal_the_model() {
     assert_eq!((answered, seen), (n, n));
     let stats = daemon.stop().unwrap();
     assert_eq!((stats.received, stats.evaluated, stats.rejected), (n, n, 0));
+    stats
+}
+
+#[test]
+fn results_equal_the_model() {
+    let prefix = unique_prefix("model");
+    let daemon = spawn(DaemonConfig::with_prefix(&prefix));
+    let stats = streams_model_results(daemon, &prefix, source(7));
     assert!(stats.probes >= 1);
 }
 
@@ -93,25 +104,7 @@ fn a_touchdown_service_created_without_borrowed_samples_is_served() {
     assert_eq!(earlier.static_config().subscriber_max_borrowed_samples(), 2);
 
     let daemon = spawn(DaemonConfig::with_prefix(&prefix));
-    let src = source(8);
-    let client = connect(&prefix, src);
-    let body = Body::table_1();
-    let n = 300;
-    let mut seen = 0;
-    let answered = client.stream(
-        src,
-        n,
-        64,
-        LONG,
-        |i| touchdown(src, i),
-        |r| {
-            assert_is_model_result(r, &touchdown(src, r.sequence), &body);
-            seen += 1;
-        },
-    );
-    assert_eq!((answered, seen), (n, n));
-    let stats = daemon.stop().unwrap();
-    assert_eq!((stats.received, stats.evaluated, stats.rejected), (n, n, 0));
+    streams_model_results(daemon, &prefix, source(8));
 }
 
 #[test]
