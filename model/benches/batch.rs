@@ -24,6 +24,10 @@
 //!   columns are: [`evaluate_each_with`] one touchdown at a time against
 //!   [`evaluate_fours_with`], whose chunks of four come field by field (one store of four per
 //!   field); `fours_avx2/arrays` the latter in four AVX2 lanes.
+//! - `rows/arrays`, `rows_avx2/arrays`: the same as `fours/arrays` from flat arrays
+//!   ([`TouchdownRows`], `q` and `qdot` row after row, the layout of numpy's arrays), through
+//!   [`evaluate_rows_with`](footstrike_model::evaluate_rows_with), which reads the lanes
+//!   straight from the arrays instead of a `Touchdown` per row.
 //!
 //! Each runs twice, in group `wall` (wall-clock time) and in group `thread_cpu` (CPU time of
 //! the benchmark thread, `CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other work,
@@ -35,8 +39,8 @@ use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use footstrike_model::{
     Body, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, TouchdownError,
-    VariantReport, evaluate, evaluate_each, evaluate_each_via, evaluate_each_with,
-    evaluate_fours_with_via, evaluate_many,
+    TouchdownRows, VariantReport, evaluate, evaluate_each, evaluate_each_via, evaluate_each_with,
+    evaluate_fours_with_via, evaluate_many, evaluate_rows_with_via,
 };
 use footstrike_testkit::bench::{ThreadCpuTime, varied_touchdowns};
 
@@ -246,6 +250,32 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
                     black_box(&options),
                     N,
                     |i| tds[i],
+                    |i, handed| match handed {
+                        Handed::Four(f) => arrays.set_four(i, f),
+                        Handed::One(r) => arrays.set(i, r),
+                    },
+                );
+                black_box(&mut arrays);
+            })
+        });
+    }
+    // The same from flat arrays, as numpy holds them: `evaluate_rows_with` reads the lanes
+    // straight from `q`, `qdot` and the strike indices.
+    let q: Vec<f64> = tds.iter().flat_map(|td| td.q.iter().copied()).collect();
+    let qdot: Vec<f64> = tds.iter().flat_map(|td| td.qdot.iter().copied()).collect();
+    let s: Vec<f64> = tds.iter().map(|td| td.strike_index).collect();
+    let rows = TouchdownRows::new(&q, &qdot, &s, N).expect("N rows");
+    for (name, path) in [
+        ("rows/arrays", CodePath::Detected),
+        ("rows_avx2/arrays", CodePath::Avx2),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                evaluate_rows_with_via(
+                    path,
+                    black_box(&body),
+                    black_box(&options),
+                    black_box(&rows),
                     |i, handed| match handed {
                         Handed::Four(f) => arrays.set_four(i, f),
                         Handed::One(r) => arrays.set(i, r),

@@ -345,7 +345,195 @@ where
         result: &mut result,
         fours: 0,
     };
-    run_handler(path, body, n, &mut touchdown, &mut handler);
+    run_handler(
+        path,
+        body,
+        n,
+        &mut CalledBack::new(&mut touchdown),
+        &mut handler,
+    );
+    handler.fours
+}
+
+/// Touchdowns laid out as rows of flat arrays, the layout of C-ordered numpy arrays of shape
+/// `(N, 5)` and `(N,)`: `q` and `qdot` five values a row (`x_A, y_A, alpha, beta, gamma` and
+/// their rates), `strike_index` one. Each holds either one row for every touchdown or a row
+/// per touchdown. Row `i` is touchdown `i` ([`TouchdownRows::touchdown`]).
+#[derive(Debug, Clone, Copy)]
+pub struct TouchdownRows<'a> {
+    q: &'a [f64],
+    qdot: &'a [f64],
+    strike_index: &'a [f64],
+    len: usize,
+}
+
+/// An input of [`TouchdownRows::new`] that holds neither one row nor one per touchdown.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{input} holds {values} values: neither one row of {width} nor {rows} rows (one per touchdown)"
+)]
+pub struct RowsError {
+    /// `"q"`, `"qdot"` or `"strike_index"`.
+    pub input: &'static str,
+    /// How many values it holds.
+    pub values: usize,
+    /// Values a row: 5, or 1 for the strike index.
+    pub width: usize,
+    /// The number of touchdowns asked for.
+    pub rows: usize,
+}
+
+impl<'a> TouchdownRows<'a> {
+    /// `len` touchdowns from `q` and `qdot` (5 or `5 len` values each) and `strike_index` (1
+    /// or `len` values); an input of one row is every touchdown's.
+    pub fn new(
+        q: &'a [f64],
+        qdot: &'a [f64],
+        strike_index: &'a [f64],
+        len: usize,
+    ) -> Result<Self, RowsError> {
+        for (input, v, width) in [
+            ("q", q, 5),
+            ("qdot", qdot, 5),
+            ("strike_index", strike_index, 1),
+        ] {
+            if v.len() != width && v.len() != width * len {
+                return Err(RowsError {
+                    input,
+                    values: v.len(),
+                    width,
+                    rows: len,
+                });
+            }
+        }
+        Ok(TouchdownRows {
+            q,
+            qdot,
+            strike_index,
+            len,
+        })
+    }
+
+    /// The number of touchdowns.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Touchdown `i`: row `i` of each input, or its one row.
+    ///
+    /// # Panics
+    /// If `i >= len`.
+    #[inline]
+    pub fn touchdown(&self, i: usize) -> Touchdown {
+        assert!(i < self.len, "touchdown {i} of {}", self.len);
+        #[inline(always)]
+        fn row(v: &[f64], i: usize) -> [f64; 5] {
+            let k = if v.len() == 5 { 0 } else { 5 * i };
+            v[k..k + 5].try_into().expect("five values")
+        }
+        let s = self.strike_index;
+        Touchdown::new(
+            row(self.q, i),
+            row(self.qdot, i),
+            s[if s.len() == 1 { 0 } else { i }],
+        )
+    }
+
+    /// Touchdowns `start .. start + len` as rows of their own (an input of one row stays
+    /// every touchdown's).
+    ///
+    /// # Panics
+    /// If `start + len` exceeds [`TouchdownRows::len`].
+    pub fn rows(&self, start: usize, len: usize) -> Self {
+        assert!(
+            start.checked_add(len).is_some_and(|end| end <= self.len),
+            "rows {start}..{start}+{len} of {}",
+            self.len
+        );
+        let part = |v: &'a [f64], width: usize| {
+            if v.len() == width {
+                v
+            } else {
+                &v[width * start..width * (start + len)]
+            }
+        };
+        TouchdownRows {
+            q: part(self.q, 5),
+            qdot: part(self.qdot, 5),
+            strike_index: part(self.strike_index, 1),
+            len,
+        }
+    }
+}
+
+/// [`evaluate_fours_with`] for touchdowns laid out as rows ([`TouchdownRows`]): the same
+/// results handed over the same way, `touchdown(i)` being `rows.touchdown(i)`. The lanes are
+/// read straight from the arrays (on AVX2, four rows of `q` or `qdot` in four loads and a
+/// transpose), without a [`Touchdown`] per row.
+///
+/// ```
+/// use footstrike_model::{Body, Handed, ImpactOptions, TouchdownRows, evaluate_rows_with, evaluate_with};
+/// let body = Body::table_1();
+/// let q: Vec<f64> = (0..10).flat_map(|i| [0.0, 0.0, 0.1, 0.2, 0.03 * i as f64]).collect();
+/// let qdot = [4.0, -1.0, 0.0, 0.0, 0.0]; // one row: every touchdown's
+/// let strike_index = [0.5];
+/// let rows = TouchdownRows::new(&q, &qdot, &strike_index, 10).unwrap();
+/// let mut ratios = vec![0.0; rows.len()];
+/// evaluate_rows_with(&body, &ImpactOptions::PAPER, &rows, |i, handed| match handed {
+///     Handed::Four(f) => ratios[i..i + 4].copy_from_slice(&f.cmske_ratio),
+///     Handed::One(r) => ratios[i] = r.unwrap().report.cmske_ratio,
+/// });
+/// let want = evaluate_with(&body, &rows.touchdown(7), &ImpactOptions::PAPER).unwrap();
+/// assert_eq!(ratios[7], want.report.cmske_ratio);
+/// ```
+#[inline]
+pub fn evaluate_rows_with<R>(
+    body: &Body,
+    options: &ImpactOptions,
+    rows: &TouchdownRows<'_>,
+    result: R,
+) where
+    R: FnMut(usize, Handed<'_>),
+{
+    evaluate_rows_with_via(CodePath::Detected, body, options, rows, result);
+}
+
+/// [`evaluate_rows_with`] on a chosen code path; returns how many touchdowns came in
+/// [`Handed::Four`]s. For the tests.
+#[doc(hidden)]
+#[inline]
+pub fn evaluate_rows_with_via<R>(
+    path: CodePath,
+    body: &Body,
+    options: &ImpactOptions,
+    rows: &TouchdownRows<'_>,
+    mut result: R,
+) -> usize
+where
+    R: FnMut(usize, Handed<'_>),
+{
+    if !runs_in_lanes(options) {
+        for i in 0..rows.len() {
+            result(
+                i,
+                Handed::One(evaluate_with(body, &rows.touchdown(i), options)),
+            );
+        }
+        return 0;
+    }
+    let mut handler = InFours {
+        body,
+        options,
+        result: &mut result,
+        fours: 0,
+    };
+    let mut source = *rows;
+    run_handler(path, body, rows.len(), &mut source, &mut handler);
     handler.fours
 }
 
@@ -455,36 +643,42 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, &Touchdown, Result<ImpactReport, TouchdownError>),
 {
-    run_handler(path, body, n, touchdown, &mut OneByOne(&mut result))
+    run_handler(
+        path,
+        body,
+        n,
+        &mut CalledBack::new(touchdown),
+        &mut OneByOne(&mut result),
+    )
 }
 
 /// [`each`] on `path`: eight AVX-512 lanes or four AVX2 lanes where asked for and the CPU has
 /// them, four portable lanes otherwise.
 #[inline(always)]
-fn run_handler<T, H>(
+fn run_handler<S, H>(
     path: CodePath,
     body: &Body,
     n: usize,
-    touchdown: &mut T,
+    source: &mut S,
     handler: &mut H,
 ) -> usize
 where
-    T: FnMut(usize) -> Touchdown,
+    S: Source,
     H: Handler,
 {
     #[cfg(target_arch = "x86_64")]
     {
         if path == CodePath::Detected && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (just checked).
-            return unsafe { each_avx512(body, n, touchdown, handler) };
+            return unsafe { each_avx512(body, n, source, handler) };
         }
         if path != CodePath::Portable && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (just checked).
-            return unsafe { each_avx2(body, n, touchdown, handler) };
+            return unsafe { each_avx2(body, n, source, handler) };
         }
     }
     let _ = path;
-    each::<F64x4, T, H>(body, n, touchdown, handler)
+    each::<F64x4, S, H>(body, n, source, handler)
 }
 
 /// [`each`] in four AVX lanes ([`F64x4Avx`]), compiled for AVX2 so that the lanes' intrinsics
@@ -494,12 +688,12 @@ where
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn each_avx2<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
+unsafe fn each_avx2<S, H>(body: &Body, n: usize, source: &mut S, handler: &mut H) -> usize
 where
-    T: FnMut(usize) -> Touchdown,
+    S: Source,
     H: Handler,
 {
-    each::<F64x4Avx, T, H>(body, n, touchdown, handler)
+    each::<F64x4Avx, S, H>(body, n, source, handler)
 }
 
 /// [`each`] in eight AVX-512 lanes ([`F64x8`]), compiled for AVX-512F so that the lanes'
@@ -509,21 +703,21 @@ where
 /// The CPU must support AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn each_avx512<T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
+unsafe fn each_avx512<S, H>(body: &Body, n: usize, source: &mut S, handler: &mut H) -> usize
 where
-    T: FnMut(usize) -> Touchdown,
+    S: Source,
     H: Handler,
 {
-    each::<F64x8, T, H>(body, n, touchdown, handler)
+    each::<F64x8, S, H>(body, n, source, handler)
 }
 
 /// The chunks of `V::N` touchdowns, then the rest one by one; returns how many results came
 /// from the lanes. A chunk the handler does not take whole goes to it touchdown by touchdown.
 #[inline(always)]
-fn each<V, T, H>(body: &Body, n: usize, touchdown: &mut T, handler: &mut H) -> usize
+fn each<V, S, H>(body: &Body, n: usize, source: &mut S, handler: &mut H) -> usize
 where
     V: Lanes,
-    T: FnMut(usize) -> Touchdown,
+    S: Source,
     H: Handler,
 {
     let k = Coefficients::of(body);
@@ -531,18 +725,17 @@ where
     let mut i = 0;
     let mut in_lanes = 0;
     while i + V::N <= n {
-        let tds = V::array(|l| touchdown(i + l));
-        let tds = tds.as_ref();
-        let chunk = Chunk::<V>::new(&k, l_f, tds);
+        let chunk = Chunk::<V>::new(&k, l_f, source.lanes::<V>(i));
         // Lane `l` on its own: its report from the lanes, or from `evaluate` if it failed a
         // check. Two calls rather than one of a merged value: each is inlined on its own.
         macro_rules! hand_over {
             ($l:expr) => {
+                let td = source.touchdown(i + $l);
                 if chunk.ok.lane($l) {
                     in_lanes += 1;
-                    handler.one(i + $l, &tds[$l], Ok(chunk.report($l)));
+                    handler.one(i + $l, &td, Ok(chunk.report($l)));
                 } else {
-                    handler.one(i + $l, &tds[$l], scalar(body, &tds[$l]));
+                    handler.one(i + $l, &td, scalar(body, &td));
                 }
             };
         }
@@ -554,9 +747,9 @@ where
                     // The rare case: the quarter's touchdowns through the scalar path, so
                     // that no lane's whole report (`M_e`, `P_c`) is needed and the chunk's
                     // matrices are not computed.
-                    #[allow(clippy::needless_range_loop)]
                     for l in 4 * q..4 * q + 4 {
-                        handler.one(i + l, &tds[l], scalar(body, &tds[l]));
+                        let td = source.touchdown(i + l);
+                        handler.one(i + l, &td, scalar(body, &td));
                     }
                 }
             }
@@ -578,11 +771,106 @@ where
         i += V::N;
     }
     while i < n {
-        let td = touchdown(i);
+        let td = source.touchdown(i);
         handler.one(i, &td, evaluate(body, &td));
         i += 1;
     }
     in_lanes
+}
+
+/// A chunk's touchdowns, one lane each: `q`, `qdot` and the strike index.
+struct LaneInputs<V> {
+    q: [V; 5],
+    qdot: [V; 5],
+    strike_index: V,
+}
+
+/// Where [`each`] reads its touchdowns.
+trait Source {
+    /// Touchdowns `i .. i + V::N` in lanes. Asked for chunk after chunk, in increasing order.
+    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V>;
+
+    /// Touchdown `i`, for [`Handler::one`] and the scalar path: each of the last chunk's in
+    /// turn, then each touchdown after the last whole chunk, in increasing order.
+    fn touchdown(&mut self, i: usize) -> Touchdown;
+}
+
+/// A [`Source`] that calls back for each touchdown, once each and in increasing order: it
+/// keeps the chunk's touchdowns for [`Source::touchdown`].
+struct CalledBack<'a, T> {
+    touchdown: &'a mut T,
+    /// The touchdowns `at .. at + len` of the chunk last asked for.
+    chunk: [Touchdown; 8],
+    at: usize,
+    len: usize,
+}
+
+impl<'a, T> CalledBack<'a, T> {
+    #[inline(always)]
+    fn new(touchdown: &'a mut T) -> Self {
+        CalledBack {
+            touchdown,
+            chunk: [Touchdown::new([0.0; 5], [0.0; 5], 0.0); 8],
+            at: 0,
+            len: 0,
+        }
+    }
+}
+
+impl<T> Source for CalledBack<'_, T>
+where
+    T: FnMut(usize) -> Touchdown,
+{
+    #[inline(always)]
+    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V> {
+        for l in 0..V::N {
+            self.chunk[l] = (self.touchdown)(i + l);
+        }
+        (self.at, self.len) = (i, V::N);
+        let tds = &self.chunk[..V::N];
+        LaneInputs {
+            q: std::array::from_fn(|j| gather::<V>(tds, |td| td.q[j])),
+            qdot: std::array::from_fn(|j| gather::<V>(tds, |td| td.qdot[j])),
+            strike_index: gather::<V>(tds, |td| td.strike_index),
+        }
+    }
+
+    #[inline(always)]
+    fn touchdown(&mut self, i: usize) -> Touchdown {
+        match i.checked_sub(self.at) {
+            Some(l) if l < self.len => self.chunk[l],
+            _ => (self.touchdown)(i),
+        }
+    }
+}
+
+impl Source for TouchdownRows<'_> {
+    #[inline(always)]
+    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V> {
+        #[inline(always)]
+        fn five<V: Lanes>(v: &[f64], i: usize) -> [V; 5] {
+            if v.len() == 5 {
+                std::array::from_fn(|j| V::splat(v[j]))
+            } else {
+                V::columns_of_five(&v[5 * i..])
+            }
+        }
+        let s = self.strike_index;
+        LaneInputs {
+            q: five(self.q, i),
+            qdot: five(self.qdot, i),
+            strike_index: if s.len() == 1 {
+                V::splat(s[0])
+            } else {
+                V::load(&s[i..])
+            },
+        }
+    }
+
+    #[inline(always)]
+    fn touchdown(&mut self, i: usize) -> Touchdown {
+        TouchdownRows::touchdown(self, i)
+    }
 }
 
 /// [`evaluate`] for the lanes that failed a check: out of line, the rare case.
@@ -613,27 +901,24 @@ impl<V: Lanes> Chunk<V> {
     /// The reports of touchdowns `tds` (`V::N` of them), one lane each. The comments name the
     /// scalar code each step mirrors.
     #[inline(always)]
-    fn new(k: &Coefficients, l_f: f64, tds: &[Touchdown]) -> Self {
-        let qd = [
-            gather::<V>(tds, |td| td.qdot[0]),
-            gather::<V>(tds, |td| td.qdot[1]),
-            gather::<V>(tds, |td| td.qdot[2]),
-            gather::<V>(tds, |td| td.qdot[3]),
-            gather::<V>(tds, |td| td.qdot[4]),
-        ];
-        let s = gather::<V>(tds, |td| td.strike_index);
+    fn new(k: &Coefficients, l_f: f64, inputs: LaneInputs<V>) -> Self {
+        let LaneInputs {
+            q,
+            qdot: qd,
+            strike_index: s,
+        } = inputs;
 
         // Touchdown::validate: everything finite, 0 <= s <= 1.
         let mut ok = s.ge(V::splat(0.0)) & s.le(V::splat(1.0));
-        for (j, v) in qd.iter().enumerate() {
-            ok = ok & gather::<V>(tds, |td| td.q[j]).is_finite() & v.is_finite();
+        for (p, v) in q.iter().zip(&qd) {
+            ok = ok & p.is_finite() & v.is_finite();
         }
 
         // trig::sin_cos of alpha, beta, gamma, as mass_matrix and constraint_jacobian call it,
         // in lanes.
-        let (s_a, c_a) = sin_cos_lanes(gather::<V>(tds, |td| td.q[2]));
-        let (s_b, c_b) = sin_cos_lanes(gather::<V>(tds, |td| td.q[3]));
-        let (s_g, c_g) = sin_cos_lanes(gather::<V>(tds, |td| td.q[4]));
+        let (s_a, c_a) = sin_cos_lanes(q[2]);
+        let (s_b, c_b) = sin_cos_lanes(q[3]);
+        let (s_g, c_g) = sin_cos_lanes(q[4]);
 
         // mass_matrix (eq. 2).
         let s_ab = s_a * c_b + c_a * s_b;

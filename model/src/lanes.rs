@@ -57,6 +57,27 @@ pub(crate) trait Lanes:
     fn array<T: Copy>(f: impl FnMut(usize) -> T) -> Self::Array<T>;
     /// `f(l)` in lane `l`, called for `l = 0, 1, ..` in order.
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+
+    /// `v[l]` in lane `l`: the first `N` values of `v`.
+    ///
+    /// # Panics
+    /// If `v` has fewer than `N` values.
+    #[inline(always)]
+    fn load(v: &[f64]) -> Self {
+        let v = &v[..Self::N];
+        Self::from_fn(|l| v[l])
+    }
+
+    /// The five columns of `N` rows of five values laid out row after row: lane `l` of column
+    /// `j` is `rows[5 l + j]`.
+    ///
+    /// # Panics
+    /// If `rows` has fewer than `5 N` values.
+    #[inline(always)]
+    fn columns_of_five(rows: &[f64]) -> [Self; 5] {
+        let rows = &rows[..5 * Self::N];
+        std::array::from_fn(|j| Self::from_fn(|l| rows[5 * l + j]))
+    }
     /// The same value in every lane.
     fn splat(x: f64) -> Self;
     /// Lane `l`.

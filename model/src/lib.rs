@@ -30,8 +30,13 @@ pub mod options;
 pub mod trig;
 
 #[doc(hidden)]
-pub use batch::{CodePath, evaluate_each_via, evaluate_each_with_via, evaluate_fours_with_via};
-pub use batch::{FourReports, Handed, evaluate_fours_with};
+pub use batch::{
+    CodePath, evaluate_each_via, evaluate_each_with_via, evaluate_fours_with_via,
+    evaluate_rows_with_via,
+};
+pub use batch::{
+    FourReports, Handed, RowsError, TouchdownRows, evaluate_fours_with, evaluate_rows_with,
+};
 pub use batch::{evaluate_each, evaluate_each_with, evaluate_many, evaluate_many_with};
 pub use body::{Body, BodyParameters};
 pub use contact::{constraint, constraint_jacobian};

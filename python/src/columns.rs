@@ -6,7 +6,7 @@
 //! same units, with NaN in the rows that were rejected; the rejected rows' messages are kept
 //! apart, by row.
 
-use footstrike_model::{FourReports, ImpactOptions, Touchdown};
+use footstrike_model::{FourReports, ImpactOptions, Touchdown, TouchdownRows};
 use footstrike_msgs::json::ResultFields;
 use footstrike_msgs::{ModelOptions, SourceId, TouchdownStateV2};
 use numpy::ndarray::Array2;
@@ -31,9 +31,7 @@ pub struct RowOptions<'a> {
 /// model options.
 #[derive(Debug, Clone, Copy)]
 pub struct Inputs<'a> {
-    q: &'a [f64],
-    qdot: &'a [f64],
-    strike_index: &'a [f64],
+    touchdowns: TouchdownRows<'a>,
     options: RowOptions<'a>,
     rows: usize,
 }
@@ -81,10 +79,10 @@ impl<'a> Inputs<'a> {
                 shapes.join(", ")
             ));
         }
+        let touchdowns =
+            TouchdownRows::new(q, qdot, strike_index, rows).map_err(|e| e.to_string())?;
         Ok(Inputs {
-            q,
-            qdot,
-            strike_index,
+            touchdowns,
             options,
             rows,
         })
@@ -98,13 +96,13 @@ impl<'a> Inputs<'a> {
     /// The touchdown of row `i`, as `footstrike eval` reads it from an input line.
     #[inline]
     pub fn touchdown(&self, i: usize) -> Touchdown {
-        let row = |v: &[f64]| {
-            let k = if v.len() == 5 { 0 } else { i * 5 };
-            let mut out = [0.0; 5];
-            out.copy_from_slice(&v[k..k + 5]);
-            out
-        };
-        Touchdown::new(row(self.q), row(self.qdot), pick(self.strike_index, i))
+        self.touchdowns.touchdown(i)
+    }
+
+    /// The touchdowns of rows `start .. start + len`, as the model's batch reads them.
+    #[inline]
+    pub fn touchdown_rows(&self, start: usize, len: usize) -> TouchdownRows<'a> {
+        self.touchdowns.rows(start, len)
     }
 
     /// The model options of row `i`, as a message or an input line carries them.

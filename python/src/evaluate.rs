@@ -2,7 +2,7 @@
 
 use footstrike::evaluation::{error_message, result_fields};
 use footstrike_model::{
-    Body, Handed, TouchdownError, VariantReport, evaluate_fours_with, evaluate_with,
+    Body, Handed, TouchdownError, VariantReport, evaluate_rows_with, evaluate_with,
 };
 use footstrike_msgs::{JointSetting, LegSetting, ModelOptions};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -41,20 +41,18 @@ pub fn evaluate_rows(rows: Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(u
 }
 
 /// Evaluates the rows of one run; returns the messages of the rejected ones. Rows that share
-/// their options go through [`evaluate_fours_with`] (eight touchdowns at a time in AVX-512
-/// lanes, or four in AVX2 lanes, the same bits as [`evaluate_with`] for each, written four
-/// rows at a time where all four stuck), rows with options of their own through
-/// [`evaluate_with`].
+/// their options go through [`evaluate_rows_with`] (eight touchdowns at a time in AVX-512
+/// lanes, or four in AVX2 lanes, read straight from the input arrays; the same bits as
+/// [`evaluate_with`] for each, written four rows at a time where all four stuck), rows with
+/// options of their own through [`evaluate_with`].
 fn fill(rows: &mut Rows<'_>, inputs: &Inputs<'_>, body: &Body) -> Vec<(usize, String)> {
     let mut errors = Vec::new();
     let (start, len) = (rows.start(), rows.len());
     match inputs.shared_impact_options() {
-        Some(options) => evaluate_fours_with(
+        Some(options) => evaluate_rows_with(
             body,
             &options,
-            len,
-            #[inline(always)]
-            |k| inputs.touchdown(start + k),
+            &inputs.touchdown_rows(start, len),
             #[inline(always)]
             |k, handed| match handed {
                 Handed::Four(four) => rows.set_four(start + k, four),

@@ -19,8 +19,8 @@ use std::arch::x86_64::{
     __m256d, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd,
     _mm256_andnot_pd, _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd,
     _mm256_cmpeq_epi64, _mm256_div_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd,
-    _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_si256, _mm256_sub_pd,
-    _mm256_xor_pd,
+    _mm256_or_pd, _mm256_permute2f128_pd, _mm256_set_pd, _mm256_set1_epi64x, _mm256_set1_pd,
+    _mm256_setzero_si256, _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _mm256_xor_pd,
 };
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
@@ -72,6 +72,34 @@ impl Lanes for F64x4Avx {
     #[inline(always)]
     fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
         F64x4Avx::from_array([f(0), f(1), f(2), f(3)])
+    }
+
+    #[inline(always)]
+    fn load(v: &[f64]) -> Self {
+        let v: &[f64; LANES] = v[..LANES].try_into().expect("four values");
+        F64x4Avx(avx!(_mm256_loadu_pd(v.as_ptr())))
+    }
+
+    /// Four rows of the first four columns in four loads, turned into columns by a 4 x 4
+    /// transpose (unpack the pairs of rows, then swap 128-bit halves); the fifth column
+    /// from one value of each row.
+    #[inline(always)]
+    fn columns_of_five(rows: &[f64]) -> [Self; 5] {
+        let rows: &[f64; 5 * LANES] = rows[..5 * LANES].try_into().expect("twenty values");
+        // Rows 0 to 3: `[a0 a1 a2 a3]`, `[b0 ..]`, `[c0 ..]`, `[d0 ..]`; each load reads four
+        // of the twenty values.
+        let [a, b, c, d] = [0, 5, 10, 15].map(|k| avx!(_mm256_loadu_pd(rows[k..k + 4].as_ptr())));
+        let ab_even = avx!(_mm256_unpacklo_pd(a, b)); // a0 b0 a2 b2
+        let ab_odd = avx!(_mm256_unpackhi_pd(a, b)); // a1 b1 a3 b3
+        let cd_even = avx!(_mm256_unpacklo_pd(c, d)); // c0 d0 c2 d2
+        let cd_odd = avx!(_mm256_unpackhi_pd(c, d)); // c1 d1 c3 d3
+        [
+            F64x4Avx(avx!(_mm256_permute2f128_pd::<0x20>(ab_even, cd_even))),
+            F64x4Avx(avx!(_mm256_permute2f128_pd::<0x20>(ab_odd, cd_odd))),
+            F64x4Avx(avx!(_mm256_permute2f128_pd::<0x31>(ab_even, cd_even))),
+            F64x4Avx(avx!(_mm256_permute2f128_pd::<0x31>(ab_odd, cd_odd))),
+            F64x4Avx(avx!(_mm256_set_pd(rows[19], rows[14], rows[9], rows[4]))),
+        ]
     }
 
     #[inline(always)]

@@ -73,6 +73,13 @@ impl Lanes for F64x8 {
     }
 
     #[inline(always)]
+    fn load(v: &[f64]) -> Self {
+        let v: &[f64; LANES] = v[..LANES].try_into().expect("eight values");
+        // SAFETY: AVX-512F (module documentation); `v` holds eight f64.
+        F64x8(unsafe { _mm512_loadu_pd(v.as_ptr()) })
+    }
+
+    #[inline(always)]
     fn splat(x: f64) -> Self {
         F64x8(avx512!(_mm512_set1_pd(x)))
     }

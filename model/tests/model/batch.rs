@@ -21,13 +21,18 @@
 //! lane bit for bit `evaluate_with`'s (only touchdowns that stuck), every `Handed::One` its
 //! outcome, every touchdown covered once and in order, and the chunks of valid touchdowns do
 //! come in fours.
+//!
+//! And `evaluate_rows_with`, which reads the lanes straight from flat arrays
+//! (`TouchdownRows`): the same checks as for `evaluate_fours_with`, for every layout (a row per
+//! touchdown, or one row of `q`, `qdot` or the strike index for all), for the whole rows and
+//! for a part starting inside a chunk; and the shapes it refuses.
 
 use crate::util::Rng;
 use footstrike_model::{
     Body, BodyParameters, CodePath, FourReports, Handed, ImpactOptions, ImpactReport, Joint,
-    LegModel, Touchdown, TouchdownError, VariantReport, evaluate, evaluate_each, evaluate_each_via,
-    evaluate_each_with_via, evaluate_fours_with_via, evaluate_many, evaluate_many_with,
-    evaluate_with,
+    LegModel, Touchdown, TouchdownError, TouchdownRows, VariantReport, evaluate, evaluate_each,
+    evaluate_each_via, evaluate_each_with_via, evaluate_fours_with_via, evaluate_many,
+    evaluate_many_with, evaluate_rows_with_via, evaluate_with,
 };
 
 /// Table 1, or a random valid body (the test kit's ranges, centres of mass within 2-98 %).
@@ -553,4 +558,179 @@ fn fours_are_evaluate_with_s_bit_for_bit() {
         }
     }
     assert!(fours_seen > 0);
+}
+
+/// Flat arrays of touchdowns: `q` and `qdot` row after row, five values each, and the strike
+/// indices; an input listed in `shared` holds only the first touchdown's row.
+fn flat(tds: &[Touchdown], shared: &[&str]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let take = |name: &str| {
+        if shared.contains(&name) {
+            tds.len().min(1)
+        } else {
+            tds.len()
+        }
+    };
+    let q = tds[..take("q")]
+        .iter()
+        .flat_map(|td| td.q.iter().copied())
+        .collect();
+    let qdot = tds[..take("qdot")]
+        .iter()
+        .flat_map(|td| td.qdot.iter().copied())
+        .collect();
+    let s = tds[..take("strike_index")]
+        .iter()
+        .map(|td| td.strike_index)
+        .collect();
+    (q, qdot, s)
+}
+
+/// The touchdowns the flat arrays of `flat(tds, shared)` describe: a shared input's row in
+/// every touchdown.
+fn described(tds: &[Touchdown], shared: &[&str]) -> Vec<Touchdown> {
+    let first = tds.first().copied();
+    tds.iter()
+        .map(|td| {
+            let mut td = *td;
+            let first = first.expect("a touchdown");
+            if shared.contains(&"q") {
+                td.q = first.q;
+            }
+            if shared.contains(&"qdot") {
+                td.qdot = first.qdot;
+            }
+            if shared.contains(&"strike_index") {
+                td.strike_index = first.strike_index;
+            }
+            td
+        })
+        .collect()
+}
+
+fn touchdown_bits(td: &Touchdown) -> Vec<u64> {
+    td.q.iter()
+        .chain(td.qdot.iter())
+        .chain([&td.strike_index])
+        .map(|x| x.to_bits())
+        .collect()
+}
+
+#[test]
+fn rows_are_evaluate_with_s_bit_for_bit() {
+    let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+    let layouts: [&[&str]; 5] = [
+        &[],
+        &["q"],
+        &["qdot"],
+        &["strike_index"],
+        &["q", "qdot", "strike_index"],
+    ];
+    let mut fours_seen = 0;
+    for (k, (options, in_lanes_expected)) in option_cases().into_iter().enumerate() {
+        let body = body(&mut rng, k % 3);
+        for n in [0, 1, 3, 4, 5, 8, 9, 13, 4001] {
+            let drawn: Vec<Touchdown> = (0..n).map(|_| touchdown(&mut rng, 0.05)).collect();
+            for shared in layouts {
+                let (q, qdot, s) = flat(&drawn, shared);
+                let tds = described(&drawn, shared);
+                let rows = TouchdownRows::new(&q, &qdot, &s, n).expect("rows of the right shape");
+                assert_eq!(rows.len(), n);
+                for (i, td) in tds.iter().enumerate() {
+                    assert_eq!(
+                        touchdown_bits(&rows.touchdown(i)),
+                        touchdown_bits(td),
+                        "row {i}"
+                    );
+                }
+                let want: Vec<VariantOutcome> = tds
+                    .iter()
+                    .map(|td| evaluate_with(&body, td, &options))
+                    .collect();
+                // The whole rows, and a part that starts inside a chunk.
+                let start = n.min(3);
+                for (start, len) in [(0, n), (start, n - start)] {
+                    let part = rows.rows(start, len);
+                    for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
+                        let mut covered = 0;
+                        let mut counted = 0;
+                        let fours =
+                            evaluate_rows_with_via(path, &body, &options, &part, |i, handed| {
+                                assert_eq!(i, covered, "results come in order, once each");
+                                let at = start + i;
+                                match handed {
+                                    Handed::Four(f) => {
+                                        assert!(i + 4 <= len, "a four at {i} of {len}");
+                                        for l in 0..4 {
+                                            assert_four_lane(
+                                                at + l,
+                                                &tds[at + l],
+                                                &options,
+                                                &want[at + l],
+                                                f,
+                                                l,
+                                            );
+                                        }
+                                        covered += 4;
+                                        counted += 4;
+                                    }
+                                    Handed::One(r) => {
+                                        assert_same_variant(at, &tds[at], &options, &want[at], &r);
+                                        covered += 1;
+                                    }
+                                }
+                            });
+                        assert_eq!((covered, fours), (len, counted), "{options:?} {shared:?}");
+                        if !in_lanes_expected {
+                            assert_eq!(fours, 0, "{options:?}");
+                        } else if options.friction.is_none() && len > 1000 && shared.is_empty() {
+                            // 5% of the touchdowns are rejected: about 0.95^4 of the chunks
+                            // are whole.
+                            assert!(fours * 100 > len * 70, "{fours} of {len} in fours");
+                        }
+                        fours_seen += fours;
+                    }
+                }
+            }
+        }
+    }
+    assert!(fours_seen > 0);
+}
+
+#[test]
+fn rows_of_the_wrong_shape_are_refused() {
+    let five = [0.0, 0.0, 0.1, 0.2, 0.3];
+    let ten = [five, five].concat();
+    let ok = TouchdownRows::new(&ten, &five, &[0.5], 2).expect("2 rows, qdot and s shared");
+    assert_eq!(ok.len(), 2);
+    assert!(!ok.is_empty());
+    assert!(
+        TouchdownRows::new(&[], &[], &[], 0)
+            .expect("no rows")
+            .is_empty()
+    );
+    // (q, qdot, strike index, touchdowns asked for), and the input refused with its length.
+    type Case<'a> = ((&'a [f64], &'a [f64], &'a [f64], usize), (&'a str, usize));
+    let cases: [Case; 4] = [
+        ((&ten, &five, &[0.5], 3), ("q", 10)),
+        ((&five, &ten[..9], &[0.5], 2), ("qdot", 9)),
+        ((&five, &five, &[0.5, 0.5, 0.5], 2), ("strike_index", 3)),
+        ((&[], &five, &[0.5], 1), ("q", 0)),
+    ];
+    for ((q, qdot, s, len), (input, values)) in cases {
+        let e = TouchdownRows::new(q, qdot, s, len).expect_err("a wrong shape");
+        assert_eq!((e.input, e.values, e.rows), (input, values, len), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{input} holds {values} values")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+#[should_panic(expected = "rows 1..1+2 of 2")]
+fn rows_past_the_end_panic() {
+    let five = [0.0, 0.0, 0.1, 0.2, 0.3];
+    let rows = TouchdownRows::new(&five, &five, &[0.5], 2).expect("two touchdowns, one row each");
+    let _ = rows.rows(1, 2);
 }
