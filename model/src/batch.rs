@@ -345,13 +345,7 @@ where
         result: &mut result,
         fours: 0,
     };
-    run_handler(
-        path,
-        body,
-        n,
-        &mut CalledBack::new(&mut touchdown),
-        &mut handler,
-    );
+    run_handler(path, body, n, &mut CalledBack(&mut touchdown), &mut handler);
     handler.fours
 }
 
@@ -647,7 +641,7 @@ where
         path,
         body,
         n,
-        &mut CalledBack::new(touchdown),
+        &mut CalledBack(touchdown),
         &mut OneByOne(&mut result),
     )
 }
@@ -725,12 +719,13 @@ where
     let mut i = 0;
     let mut in_lanes = 0;
     while i + V::N <= n {
-        let chunk = Chunk::<V>::new(&k, l_f, source.lanes::<V>(i));
+        let (inputs, kept) = source.lanes::<V>(i);
+        let chunk = Chunk::<V>::new(&k, l_f, inputs);
         // Lane `l` on its own: its report from the lanes, or from `evaluate` if it failed a
         // check. Two calls rather than one of a merged value: each is inlined on its own.
         macro_rules! hand_over {
             ($l:expr) => {
-                let td = source.touchdown(i + $l);
+                let td = source.in_chunk(&kept, i, $l);
                 if chunk.ok.lane($l) {
                     in_lanes += 1;
                     handler.one(i + $l, &td, Ok(chunk.report($l)));
@@ -748,7 +743,7 @@ where
                     // that no lane's whole report (`M_e`, `P_c`) is needed and the chunk's
                     // matrices are not computed.
                     for l in 4 * q..4 * q + 4 {
-                        let td = source.touchdown(i + l);
+                        let td = source.in_chunk(&kept, i, l);
                         handler.one(i + l, &td, scalar(body, &td));
                     }
                 }
@@ -787,76 +782,75 @@ struct LaneInputs<V> {
 
 /// Where [`each`] reads its touchdowns.
 trait Source {
-    /// Touchdowns `i .. i + V::N` in lanes. Asked for chunk after chunk, in increasing order.
-    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V>;
+    /// What [`Source::lanes`] keeps of a chunk's touchdowns for [`Source::in_chunk`]: a value
+    /// of [`each`]'s own, so that it can stay in registers.
+    type Kept<V: Lanes>;
 
-    /// Touchdown `i`, for [`Handler::one`] and the scalar path: each of the last chunk's in
-    /// turn, then each touchdown after the last whole chunk, in increasing order.
+    /// Touchdowns `i .. i + V::N` in lanes. Asked for chunk after chunk, in increasing order.
+    fn lanes<V: Lanes>(&mut self, i: usize) -> (LaneInputs<V>, Self::Kept<V>);
+
+    /// Touchdown `i + l` of the chunk at `i` (`kept` from its [`Source::lanes`]), for
+    /// [`Handler::one`] and the scalar path.
+    fn in_chunk<V: Lanes>(&mut self, kept: &Self::Kept<V>, i: usize, l: usize) -> Touchdown;
+
+    /// Touchdown `i`, one of those after the last whole chunk, in increasing order.
     fn touchdown(&mut self, i: usize) -> Touchdown;
 }
 
-/// A [`Source`] that calls back for each touchdown, once each and in increasing order: it
-/// keeps the chunk's touchdowns for [`Source::touchdown`].
-struct CalledBack<'a, T> {
-    touchdown: &'a mut T,
-    /// The touchdowns `at .. at + len` of the chunk last asked for.
-    chunk: [Touchdown; 8],
-    at: usize,
-    len: usize,
-}
-
-impl<'a, T> CalledBack<'a, T> {
-    #[inline(always)]
-    fn new(touchdown: &'a mut T) -> Self {
-        CalledBack {
-            touchdown,
-            chunk: [Touchdown::new([0.0; 5], [0.0; 5], 0.0); 8],
-            at: 0,
-            len: 0,
-        }
-    }
-}
+/// A [`Source`] that calls back for each touchdown, once each and in increasing order: a
+/// chunk keeps its touchdowns for [`Source::in_chunk`].
+struct CalledBack<'a, T>(&'a mut T);
 
 impl<T> Source for CalledBack<'_, T>
 where
     T: FnMut(usize) -> Touchdown,
 {
+    type Kept<V: Lanes> = V::Array<Touchdown>;
+
     #[inline(always)]
-    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V> {
-        for l in 0..V::N {
-            self.chunk[l] = (self.touchdown)(i + l);
-        }
-        (self.at, self.len) = (i, V::N);
-        let tds = &self.chunk[..V::N];
-        LaneInputs {
-            q: std::array::from_fn(|j| gather::<V>(tds, |td| td.q[j])),
-            qdot: std::array::from_fn(|j| gather::<V>(tds, |td| td.qdot[j])),
+    fn lanes<V: Lanes>(&mut self, i: usize) -> (LaneInputs<V>, V::Array<Touchdown>) {
+        let kept = V::array(|l| (self.0)(i + l));
+        let tds = kept.as_ref();
+        let inputs = LaneInputs {
+            q: gather_five::<V>(tds, |td| &td.q),
+            qdot: gather_five::<V>(tds, |td| &td.qdot),
             strike_index: gather::<V>(tds, |td| td.strike_index),
-        }
+        };
+        (inputs, kept)
+    }
+
+    #[inline(always)]
+    fn in_chunk<V: Lanes>(&mut self, kept: &V::Array<Touchdown>, _: usize, l: usize) -> Touchdown {
+        kept.as_ref()[l]
     }
 
     #[inline(always)]
     fn touchdown(&mut self, i: usize) -> Touchdown {
-        match i.checked_sub(self.at) {
-            Some(l) if l < self.len => self.chunk[l],
-            _ => (self.touchdown)(i),
-        }
+        (self.0)(i)
     }
 }
 
 impl Source for TouchdownRows<'_> {
+    type Kept<V: Lanes> = ();
+
     #[inline(always)]
-    fn lanes<V: Lanes>(&mut self, i: usize) -> LaneInputs<V> {
+    fn lanes<V: Lanes>(&mut self, i: usize) -> (LaneInputs<V>, ()) {
         #[inline(always)]
         fn five<V: Lanes>(v: &[f64], i: usize) -> [V; 5] {
             if v.len() == 5 {
-                std::array::from_fn(|j| V::splat(v[j]))
+                [
+                    V::splat(v[0]),
+                    V::splat(v[1]),
+                    V::splat(v[2]),
+                    V::splat(v[3]),
+                    V::splat(v[4]),
+                ]
             } else {
                 V::columns_of_five(&v[5 * i..])
             }
         }
         let s = self.strike_index;
-        LaneInputs {
+        let inputs = LaneInputs {
             q: five(self.q, i),
             qdot: five(self.qdot, i),
             strike_index: if s.len() == 1 {
@@ -864,7 +858,13 @@ impl Source for TouchdownRows<'_> {
             } else {
                 V::load(&s[i..])
             },
-        }
+        };
+        (inputs, ())
+    }
+
+    #[inline(always)]
+    fn in_chunk<V: Lanes>(&mut self, _: &(), i: usize, l: usize) -> Touchdown {
+        TouchdownRows::touchdown(self, i + l)
     }
 
     #[inline(always)]
@@ -1148,4 +1148,18 @@ fn kinetic_energy<V: Lanes>(m: &[[V; 5]; 5], v: &[V; 5]) -> V {
 #[inline(always)]
 fn gather<V: Lanes>(tds: &[Touchdown], f: impl Fn(&Touchdown) -> f64) -> V {
     V::from_fn(|l| f(&tds[l]))
+}
+
+/// The five values of a vector of each touchdown (`q` or `qdot`), as five lanes. (Listed
+/// rather than made by `std::array::from_fn`, whose closure LLVM does not inline into the
+/// AVX2 code.)
+#[inline(always)]
+fn gather_five<V: Lanes>(tds: &[Touchdown], f: impl Fn(&Touchdown) -> &Vector5<f64>) -> [V; 5] {
+    [
+        gather::<V>(tds, |td| f(td)[0]),
+        gather::<V>(tds, |td| f(td)[1]),
+        gather::<V>(tds, |td| f(td)[2]),
+        gather::<V>(tds, |td| f(td)[3]),
+        gather::<V>(tds, |td| f(td)[4]),
+    ]
 }

@@ -76,7 +76,13 @@ pub(crate) trait Lanes:
     #[inline(always)]
     fn columns_of_five(rows: &[f64]) -> [Self; 5] {
         let rows = &rows[..5 * Self::N];
-        std::array::from_fn(|j| Self::from_fn(|l| rows[5 * l + j]))
+        [
+            Self::from_fn(|l| rows[5 * l]),
+            Self::from_fn(|l| rows[5 * l + 1]),
+            Self::from_fn(|l| rows[5 * l + 2]),
+            Self::from_fn(|l| rows[5 * l + 3]),
+            Self::from_fn(|l| rows[5 * l + 4]),
+        ]
     }
     /// The same value in every lane.
     fn splat(x: f64) -> Self;

@@ -87,8 +87,11 @@ impl Lanes for F64x4Avx {
     fn columns_of_five(rows: &[f64]) -> [Self; 5] {
         let rows: &[f64; 5 * LANES] = rows[..5 * LANES].try_into().expect("twenty values");
         // Rows 0 to 3: `[a0 a1 a2 a3]`, `[b0 ..]`, `[c0 ..]`, `[d0 ..]`; each load reads four
-        // of the twenty values.
-        let [a, b, c, d] = [0, 5, 10, 15].map(|k| avx!(_mm256_loadu_pd(rows[k..k + 4].as_ptr())));
+        // of the twenty values. (No `array::map`: its closure is not inlined into AVX2 code.)
+        let a = avx!(_mm256_loadu_pd(rows[0..4].as_ptr()));
+        let b = avx!(_mm256_loadu_pd(rows[5..9].as_ptr()));
+        let c = avx!(_mm256_loadu_pd(rows[10..14].as_ptr()));
+        let d = avx!(_mm256_loadu_pd(rows[15..19].as_ptr()));
         let ab_even = avx!(_mm256_unpacklo_pd(a, b)); // a0 b0 a2 b2
         let ab_odd = avx!(_mm256_unpackhi_pd(a, b)); // a1 b1 a3 b3
         let cd_even = avx!(_mm256_unpacklo_pd(c, d)); // c0 d0 c2 d2
