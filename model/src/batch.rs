@@ -3,7 +3,9 @@
 //! bit for bit what [`evaluate_with`] gives with the same options. [`evaluate_fours_with`]
 //! gives [`evaluate_each_with`]'s results to callers that fill columns: a chunk of four
 //! touchdowns that all ran in the lanes and all stuck comes field by field ([`FourReports`]),
-//! so that each column takes one store of four values.
+//! so that each column takes one store of four values. [`evaluate_rows_with`] does the same
+//! for touchdowns laid out as rows of flat arrays ([`TouchdownRows`], numpy's layout), whose
+//! lanes it reads from the arrays themselves.
 //!
 //! The lanes compute the paper's model (eq. 2-13). The variants that [`evaluate_with`]
 //! computes from the paper's report (free joints, full leg, `e = 0`, any floor friction) take
