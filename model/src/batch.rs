@@ -335,19 +335,47 @@ where
     T: FnMut(usize) -> Touchdown,
     R: FnMut(usize, Handed<'_>),
 {
+    in_fours(
+        path,
+        body,
+        options,
+        n,
+        &mut CalledBack(&mut touchdown),
+        &mut result,
+    )
+}
+
+/// [`evaluate_fours_with_via`] from any [`Source`]: the options that do not run in the lanes
+/// touchdown by touchdown through [`evaluate_with`], the others through the lanes.
+#[inline(always)]
+fn in_fours<S, R>(
+    path: CodePath,
+    body: &Body,
+    options: &ImpactOptions,
+    n: usize,
+    source: &mut S,
+    result: &mut R,
+) -> usize
+where
+    S: Source,
+    R: FnMut(usize, Handed<'_>),
+{
     if !runs_in_lanes(options) {
         for i in 0..n {
-            result(i, Handed::One(evaluate_with(body, &touchdown(i), options)));
+            result(
+                i,
+                Handed::One(evaluate_with(body, &source.touchdown(i), options)),
+            );
         }
         return 0;
     }
     let mut handler = InFours {
         body,
         options,
-        result: &mut result,
+        result,
         fours: 0,
     };
-    run_handler(path, body, n, &mut CalledBack(&mut touchdown), &mut handler);
+    run_handler(path, body, n, source, &mut handler);
     handler.fours
 }
 
@@ -513,24 +541,7 @@ pub fn evaluate_rows_with_via<R>(
 where
     R: FnMut(usize, Handed<'_>),
 {
-    if !runs_in_lanes(options) {
-        for i in 0..rows.len() {
-            result(
-                i,
-                Handed::One(evaluate_with(body, &rows.touchdown(i), options)),
-            );
-        }
-        return 0;
-    }
-    let mut handler = InFours {
-        body,
-        options,
-        result: &mut result,
-        fours: 0,
-    };
-    let mut source = *rows;
-    run_handler(path, body, rows.len(), &mut source, &mut handler);
-    handler.fours
+    in_fours(path, body, options, rows.len(), &mut { *rows }, &mut result)
 }
 
 /// The handler of [`evaluate_fours_with`].
@@ -795,7 +806,8 @@ trait Source {
     /// [`Handler::one`] and the scalar path.
     fn in_chunk<V: Lanes>(&mut self, kept: &Self::Kept<V>, i: usize, l: usize) -> Touchdown;
 
-    /// Touchdown `i`, one of those after the last whole chunk, in increasing order.
+    /// Touchdown `i`, in increasing order: one of those after the last whole chunk, or any
+    /// when none go through the lanes.
     fn touchdown(&mut self, i: usize) -> Touchdown;
 }
 
