@@ -421,7 +421,7 @@ impl<'a> TouchdownRows<'a> {
             ("qdot", qdot, 5),
             ("strike_index", strike_index, 1),
         ] {
-            if v.len() != width && v.len() != width * len {
+            if v.len() != width && width.checked_mul(len) != Some(v.len()) {
                 return Err(RowsError {
                     input,
                     values: v.len(),
@@ -912,7 +912,7 @@ struct Chunk<V: Lanes> {
 }
 
 impl<V: Lanes> Chunk<V> {
-    /// The reports of touchdowns `tds` (`V::N` of them), one lane each. The comments name the
+    /// The reports of the `V::N` touchdowns of `inputs`, one lane each. The comments name the
     /// scalar code each step mirrors.
     #[inline(always)]
     fn new(k: &Coefficients, l_f: f64, inputs: LaneInputs<V>) -> Self {

@@ -710,11 +710,13 @@ fn rows_of_the_wrong_shape_are_refused() {
     );
     // (q, qdot, strike index, touchdowns asked for), and the input refused with its length.
     type Case<'a> = ((&'a [f64], &'a [f64], &'a [f64], usize), (&'a str, usize));
-    let cases: [Case; 4] = [
+    let cases: [Case; 5] = [
         ((&ten, &five, &[0.5], 3), ("q", 10)),
         ((&five, &ten[..9], &[0.5], 2), ("qdot", 9)),
         ((&five, &five, &[0.5, 0.5, 0.5], 2), ("strike_index", 3)),
         ((&[], &five, &[0.5], 1), ("q", 0)),
+        // 5 x len overflows: refused, not wrapped.
+        ((&ten, &five, &[0.5], usize::MAX / 2), ("q", 10)),
     ];
     for ((q, qdot, s, len), (input, values)) in cases {
         let e = TouchdownRows::new(q, qdot, s, len).expect_err("a wrong shape");
