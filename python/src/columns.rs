@@ -33,7 +33,6 @@ pub struct RowOptions<'a> {
 pub struct Inputs<'a> {
     touchdowns: TouchdownRows<'a>,
     options: RowOptions<'a>,
-    rows: usize,
 }
 
 /// Row `i` of a column of 1 (shared) or N values.
@@ -84,13 +83,12 @@ impl<'a> Inputs<'a> {
         Ok(Inputs {
             touchdowns,
             options,
-            rows,
         })
     }
 
     /// The number of touchdowns.
     pub fn rows(&self) -> usize {
-        self.rows
+        self.touchdowns.len()
     }
 
     /// The touchdown of row `i`, as `footstrike eval` reads it from an input line.

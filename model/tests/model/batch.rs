@@ -495,6 +495,60 @@ fn assert_four_lane(
     }
 }
 
+/// What a fours callback was handed, checked as it comes: touchdowns `start .. start + len`
+/// of `tds` (`want` their `evaluate_with` outcomes), each covered once and in order, every
+/// `Handed::Four` lane and every `Handed::One` bit for bit `evaluate_with`'s.
+struct Coverage<'a> {
+    tds: &'a [Touchdown],
+    want: &'a [VariantOutcome],
+    options: &'a ImpactOptions,
+    start: usize,
+    len: usize,
+    /// Touchdowns covered so far.
+    covered: usize,
+    /// Of which in fours.
+    counted: usize,
+}
+
+impl<'a> Coverage<'a> {
+    fn new(
+        tds: &'a [Touchdown],
+        want: &'a [VariantOutcome],
+        options: &'a ImpactOptions,
+        start: usize,
+        len: usize,
+    ) -> Self {
+        Coverage {
+            tds,
+            want,
+            options,
+            start,
+            len,
+            covered: 0,
+            counted: 0,
+        }
+    }
+
+    fn take(&mut self, i: usize, handed: Handed<'_>) {
+        assert_eq!(i, self.covered, "results come in order, once each");
+        let (at, len, options) = (self.start + i, self.len, self.options);
+        match handed {
+            Handed::Four(f) => {
+                assert!(i + 4 <= len, "a four at {i} of {len}");
+                for l in 0..4 {
+                    assert_four_lane(at + l, &self.tds[at + l], options, &self.want[at + l], f, l);
+                }
+                self.covered += 4;
+                self.counted += 4;
+            }
+            Handed::One(r) => {
+                assert_same_variant(at, &self.tds[at], options, &self.want[at], &r);
+                self.covered += 1;
+            }
+        }
+    }
+}
+
 #[test]
 fn fours_are_evaluate_with_s_bit_for_bit() {
     let mut rng = Rng(0xBB67_AE85_84CA_A73B);
@@ -509,8 +563,7 @@ fn fours_are_evaluate_with_s_bit_for_bit() {
                 .collect();
             for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
                 let mut asked = 0;
-                let mut covered = 0;
-                let mut counted = 0;
+                let mut seen = Coverage::new(&tds, &want, &options, 0, n);
                 let fours = evaluate_fours_with_via(
                     path,
                     &body,
@@ -521,31 +574,9 @@ fn fours_are_evaluate_with_s_bit_for_bit() {
                         asked += 1;
                         tds[i]
                     },
-                    |i, handed| {
-                        assert_eq!(i, covered, "results come in order, once each");
-                        match handed {
-                            Handed::Four(f) => {
-                                assert!(i + 4 <= n, "a four at {i} of {n}");
-                                for l in 0..4 {
-                                    assert_four_lane(
-                                        i + l,
-                                        &tds[i + l],
-                                        &options,
-                                        &want[i + l],
-                                        f,
-                                        l,
-                                    );
-                                }
-                                covered += 4;
-                                counted += 4;
-                            }
-                            Handed::One(r) => {
-                                assert_same_variant(i, &tds[i], &options, &want[i], &r);
-                                covered += 1;
-                            }
-                        }
-                    },
+                    |i, handed| seen.take(i, handed),
                 );
+                let (covered, counted) = (seen.covered, seen.counted);
                 assert_eq!((asked, covered, fours), (n, n, counted), "{options:?}");
                 if !in_lanes_expected {
                     assert_eq!(fours, 0, "{options:?}");
@@ -651,34 +682,12 @@ fn rows_are_evaluate_with_s_bit_for_bit() {
                 for (start, len) in [(0, n), (start, n - start)] {
                     let part = rows.rows(start, len);
                     for path in [CodePath::Detected, CodePath::Avx2, CodePath::Portable] {
-                        let mut covered = 0;
-                        let mut counted = 0;
+                        let mut seen = Coverage::new(&tds, &want, &options, start, len);
                         let fours =
                             evaluate_rows_with_via(path, &body, &options, &part, |i, handed| {
-                                assert_eq!(i, covered, "results come in order, once each");
-                                let at = start + i;
-                                match handed {
-                                    Handed::Four(f) => {
-                                        assert!(i + 4 <= len, "a four at {i} of {len}");
-                                        for l in 0..4 {
-                                            assert_four_lane(
-                                                at + l,
-                                                &tds[at + l],
-                                                &options,
-                                                &want[at + l],
-                                                f,
-                                                l,
-                                            );
-                                        }
-                                        covered += 4;
-                                        counted += 4;
-                                    }
-                                    Handed::One(r) => {
-                                        assert_same_variant(at, &tds[at], &options, &want[at], &r);
-                                        covered += 1;
-                                    }
-                                }
+                                seen.take(i, handed)
                             });
+                        let (covered, counted) = (seen.covered, seen.counted);
                         assert_eq!((covered, fours), (len, counted), "{options:?} {shared:?}");
                         if !in_lanes_expected {
                             assert_eq!(fours, 0, "{options:?}");
